@@ -1,0 +1,91 @@
+#include "core/spectrum.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+
+using namespace smokevis;
+
+TEST(Spectrum, HasFortyOneBandsFrom380To780) {
+  EXPECT_EQ(kSpectrumBands, 41);
+  EXPECT_FLOAT_EQ(bandCenter(0), 380.0f);
+  EXPECT_FLOAT_EQ(bandCenter(40), 780.0f);
+}
+
+TEST(Spectrum, VectorArithmetic) {
+  Spectrum a(2.0f), b(3.0f);
+  EXPECT_FLOAT_EQ((a * b)[7], 6.0f);
+  EXPECT_FLOAT_EQ((a + b)[40], 5.0f);
+  EXPECT_FLOAT_EQ((b / a)[0], 1.5f);
+  EXPECT_FLOAT_EQ((a * 0.5f).sum(), 41.0f);
+}
+
+TEST(Photometry, D65WhitePointWithinTenthOfPercent) {
+  const XYZ c = toXYZ(illuminantD65());
+  const double x = c.x / (c.x + c.y + c.z), y = c.y / (c.x + c.y + c.z);
+  // CIE 15:2004 D65 chromaticity for the 2-degree observer: (0.31272, 0.32903).
+  EXPECT_NEAR(x, 0.31272, 0.31272 * 1e-3);
+  EXPECT_NEAR(y, 0.32903, 0.32903 * 1e-3);
+}
+
+TEST(Photometry, D65IsWhiteInLinearSRGB) {
+  XYZ c = toXYZ(illuminantD65());
+  const RGB rgb = xyzToLinearSRGB(c);
+  EXPECT_NEAR(rgb.r / rgb.g, 1.0, 0.01);
+  EXPECT_NEAR(rgb.b / rgb.g, 1.0, 0.01);
+}
+
+TEST(Photometry, OneWattAt555nmIsAbout683Lumens) {
+  // A line is deposited into the 10 nm band that holds it; the band's V is the band average of
+  // V(lambda), which near the peak is 0.7% below V(555) = 1 (curvature of V over 10 nm).
+  const double lm = photometric(monochromatic(555.0, 1.0));
+  EXPECT_NEAR(lm, 683.0, 683.0 * 0.008);
+  // A flat 1 W spread over the whole 380-780 band: K_m * mean(V) * 1 W.
+  EXPECT_GT(lm, 675.0);
+}
+
+TEST(Spectrum, TableIsBandAveragedNotPointSampled) {
+  // A step at 385 nm: band 380 covers [375, 385] -> 0, band 390 covers [385, 395] -> 1.
+  const Spectrum s = spectrumFromTable({380, 384.999, 385, 800}, {0, 0, 1, 1});
+  EXPECT_NEAR(s[0], 0.0, 1e-3);
+  EXPECT_NEAR(s[1], 1.0, 1e-3);
+  // A ramp: the band average equals the value at the band centre.
+  const Spectrum r = spectrumFromTable({300, 900}, {300, 900});
+  EXPECT_NEAR(r[10], 480.0, 1e-3);
+}
+
+TEST(Spectrum, RgbUpsamplingIsBoundedAndExactForGreys) {
+  const Spectrum w = reflectanceFromRGB(1, 1, 1), k = reflectanceFromRGB(0, 0, 0), g = reflectanceFromRGB(.5f, .5f, .5f);
+  for (int i = 0; i < kSpectrumBands; ++i) {
+    EXPECT_NEAR(w[i], 1.0f, 1e-6);
+    EXPECT_NEAR(k[i], 0.0f, 1e-6);
+    EXPECT_NEAR(g[i], 0.5f, 1e-6);
+  }
+  const Spectrum red = reflectanceFromRGB(0.9f, 0.1f, 0.05f);
+  EXPECT_LE(red.maxValue(), 0.9f + 1e-6);
+  EXPECT_GE(red.minValue(), 0.05f - 1e-6);
+  const RGB c = xyzToLinearSRGB(toXYZ(red * illuminantD65()));
+  EXPECT_GT(c.r, c.g);
+  EXPECT_GT(c.r, c.b);
+}
+
+TEST(Spectrum, BlackbodyMatchesPlanckAtBandCentre) {
+  // Planck at 2856 K, 560 nm: 2hc^2/l^5/(exp(hc/lkT)-1) per nm.
+  const double h = 6.62607015e-34, c = 299792458.0, k = 1.380649e-23, l = 560e-9, T = 2856;
+  const double B = 2 * h * c * c / std::pow(l, 5) / std::expm1(h * c / (l * k * T)) * 1e-9;
+  EXPECT_NEAR(blackbody(T)[18], B, B * 1e-3);
+  EXPECT_NEAR(illuminantA()[18], 100.0, 1e-3);
+}
+
+TEST(Spectrum, CsvErrorsNameTheFileAndColumn) {
+  try {
+    spectrumFromCsv(std::string(SMOKEVIS_DATA_DIR) + "/cornell-box/reflectance_4nm.csv", "blue");
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("reflectance_4nm.csv"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("blue"), std::string::npos);
+  }
+  const Spectrum white = spectrumFromCsv(std::string(SMOKEVIS_DATA_DIR) + "/cornell-box/reflectance_4nm.csv", "white");
+  EXPECT_GT(white[20], 0.5f);
+  EXPECT_LT(white[20], 0.9f);
+}
