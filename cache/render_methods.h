@@ -1,0 +1,62 @@
+#pragma once
+// One entry point for every rendering method, so the CLI (`smokevis render|illuminance --method M`)
+// and the study runner (daemon and in-process) share it:
+//   pt            unbiased spectral (volumetric) path tracer, core/integrator.h (the reference)
+//   aric          adaptive-record irradiance cache (METHOD.md §2-4), cache/aric_*.h
+//   mdic, hmdic   Ward-record baselines (METHOD.md §1), cache/ward_*.h
+// A CacheState carries records between calls (the daemon keeps one per scene), so a second render
+// of the same scene reuses what the first created.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/film.h"
+#include "core/geometry.h"
+#include "core/integrator.h"
+#include "core/scene.h"
+
+namespace smokevis {
+
+struct CacheParams {
+  double rho = 0.1;              // ARIC illumination-change tolerance (relative)
+  double alpha_max_deg = 20.0;   // largest normal deviation a record accepts
+  double rmin = -1, rmax = -1;   // record zone clamp in metres; < 0 = from the scene's size
+  int record_samples = 256;      // hemisphere samples per record
+  double a = 0.2;                // Ward's accuracy for MDIC/HMDIC
+  double chi = 0.05;             // volume-record coverage tolerance
+  std::string records_png;       // if set, write the record overlay image there
+};
+
+// Opaque per-scene cache (records of every kind). Defined by the cache implementation.
+struct CacheState;
+std::shared_ptr<CacheState> makeCacheState();
+
+struct MethodResult {
+  Image image;
+  nlohmann::json stats;  // at least wall_seconds, rays, nonfinite_rejected, method; caches add more
+};
+
+// Throws InputError (field "method") for an unknown method name.
+MethodResult renderWithMethod(const std::string& method, const Scene& scene, const RayTracer& tracer,
+                              const Camera& camera, const RenderSettings& settings, const CacheParams& params,
+                              CacheState* state = nullptr, const ProgressCallback& progress = {});
+
+struct Sensor {
+  Vec3 p, n;
+};
+struct SensorResult {
+  Spectrum irradiance;   // W m^-2 nm^-1
+  double lux = 0;        // photometric(irradiance)
+  double lux_stderr = 0; // standard error of lux (0 where the method gives none)
+};
+std::vector<SensorResult> irradianceWithMethod(const std::string& method, const Scene& scene,
+                                               const RayTracer& tracer, const std::vector<Sensor>& sensors,
+                                               int samples, const RenderSettings& settings,
+                                               const CacheParams& params, CacheState* state = nullptr,
+                                               nlohmann::json* stats = nullptr);
+
+std::vector<std::string> availableMethods();
+
+}  // namespace smokevis
