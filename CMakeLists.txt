@@ -26,6 +26,7 @@ find_package(tinyobjloader CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(gRPC CONFIG REQUIRED)
+find_package(OpenSSL REQUIRED)               # SHA-256 of streamed files and snapshots (libssl-dev)
 find_package(GTest REQUIRED)
 find_package(benchmark CONFIG QUIET)
 find_package(Threads REQUIRED)
@@ -38,7 +39,7 @@ file(GLOB CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/core/*.cpp)
 add_library(smokevis_core STATIC ${CORE_SOURCES})
 target_include_directories(smokevis_core PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(smokevis_core PUBLIC embree OpenVDB::openvdb TBB::tbb OpenEXR::OpenEXR PNG::PNG
-  spdlog::spdlog nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader Threads::Threads)
+  spdlog::spdlog nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader OpenSSL::Crypto Threads::Threads)
 target_compile_definitions(smokevis_core PUBLIC SMOKEVIS_DATA_DIR="${SMOKEVIS_DATA_DIR}"
   SMOKEVIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
@@ -69,17 +70,21 @@ if(PROTO_FILES)
   set(PROTO_OUT ${CMAKE_BINARY_DIR}/proto_gen)
   file(MAKE_DIRECTORY ${PROTO_OUT})
   get_target_property(GRPC_CPP_PLUGIN gRPC::grpc_cpp_plugin LOCATION)
+  # One protoc run for all files: the generated sources include each other's headers, so they must
+  # all exist before any of them compiles.
   set(PROTO_SRCS)
+  set(PROTO_OUTPUTS)
   foreach(p ${PROTO_FILES})
     get_filename_component(n ${p} NAME_WE)
     set(o ${PROTO_OUT}/smokevis/v1/${n})
-    add_custom_command(
-      OUTPUT ${o}.pb.cc ${o}.pb.h ${o}.grpc.pb.cc ${o}.grpc.pb.h
-      COMMAND protobuf::protoc --proto_path=${CMAKE_SOURCE_DIR}/proto --cpp_out=${PROTO_OUT}
-              --grpc_out=${PROTO_OUT} --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN} ${p}
-      DEPENDS ${p} VERBATIM)
     list(APPEND PROTO_SRCS ${o}.pb.cc ${o}.grpc.pb.cc)
+    list(APPEND PROTO_OUTPUTS ${o}.pb.cc ${o}.pb.h ${o}.grpc.pb.cc ${o}.grpc.pb.h)
   endforeach()
+  add_custom_command(
+    OUTPUT ${PROTO_OUTPUTS}
+    COMMAND protobuf::protoc --proto_path=${CMAKE_SOURCE_DIR}/proto --cpp_out=${PROTO_OUT}
+            --grpc_out=${PROTO_OUT} --plugin=protoc-gen-grpc=${GRPC_CPP_PLUGIN} ${PROTO_FILES}
+    DEPENDS ${PROTO_FILES} VERBATIM)
   add_library(smokevis_proto STATIC ${PROTO_SRCS})
   target_include_directories(smokevis_proto PUBLIC ${PROTO_OUT})
   target_link_libraries(smokevis_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
@@ -88,13 +93,18 @@ endif()
 
 # --- programs -----------------------------------------------------------------------------------
 file(GLOB SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/server/*.cpp)
+list(REMOVE_ITEM SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/main.cpp)
 if(SERVER_SOURCES AND TARGET smokevis_proto)
-  add_executable(smokevisd ${SERVER_SOURCES})
-  target_link_libraries(smokevisd PRIVATE smokevis_study smokevis_proto SQLite::SQLite3)
+  # Everything but main() in a library, so tests/server links the journal, registry, ... directly.
+  add_library(smokevisd_lib STATIC ${SERVER_SOURCES})
+  target_link_libraries(smokevisd_lib PUBLIC smokevis_study smokevis_proto SQLite::SQLite3)
   find_library(GRPCPP_REFLECTION grpc++_reflection)
   if(GRPCPP_REFLECTION)
-    target_link_libraries(smokevisd PRIVATE ${GRPCPP_REFLECTION})
+    target_link_libraries(smokevisd_lib PUBLIC ${GRPCPP_REFLECTION})
+    target_compile_definitions(smokevisd_lib PUBLIC SMOKEVIS_HAVE_GRPC_REFLECTION=1)
   endif()
+  add_executable(smokevisd ${CMAKE_SOURCE_DIR}/server/main.cpp)
+  target_link_libraries(smokevisd PRIVATE smokevisd_lib)
 endif()
 
 file(GLOB CLIENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/client/*.cpp)
@@ -137,6 +147,9 @@ foreach(m core cache study validation server client integration)
     target_link_libraries(${m}_tests PRIVATE ${TEST_LINK_${m}} GTest::gtest GTest::gtest_main)
     if(TARGET smokevis_proto AND (m STREQUAL "server" OR m STREQUAL "integration"))
       target_link_libraries(${m}_tests PRIVATE smokevis_proto)
+    endif()
+    if(TARGET smokevisd_lib AND m STREQUAL "server")
+      target_link_libraries(${m}_tests PRIVATE smokevisd_lib)
     endif()
     target_compile_definitions(${m}_tests PRIVATE SMOKEVIS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
     gtest_discover_tests(${m}_tests DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60

@@ -12,7 +12,7 @@ PACKAGES=(cmake g++ make pkg-config
   libembree-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libopenexr-dev libpng-dev libspdlog-dev libtbb-dev
-  libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libsqlite3-dev)
+  libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libsqlite3-dev libssl-dev)
 
 missing=()
 for p in "${PACKAGES[@]}"; do
