@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -294,6 +297,38 @@ TEST(SceneLoader, CornellBox) {
   const Bounds3 b = s.bounds();
   EXPECT_NEAR(b.hi.x, 0.556, 1e-6);
   EXPECT_NEAR(b.hi.y, 0.5488, 1e-6);
+}
+
+// The full example in docs/scene-format.md must load (assets replaced by small stand-ins).
+TEST(SceneLoader, DocumentationExampleLoads) {
+  std::ifstream in(std::string(SMOKEVIS_SOURCE_DIR) + "/docs/scene-format.md");
+  ASSERT_TRUE(in);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string doc = ss.str();
+  const size_t sec = doc.find("## Full example");
+  ASSERT_NE(sec, std::string::npos);
+  const size_t a = doc.find("```json\n", sec) + 8, b = doc.find("```", a);
+  ASSERT_LT(a, b);
+  const std::string dir = testing::TempDir() + "/doc_example";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/paint.csv") << "nm,white\n380,0.8\n780,0.85\n";
+  std::ofstream(dir + "/corridor_walls.obj") << "v 0 0 0\nv 0 0 10000\nv 0 2700 10000\nv 0 2700 0\nf 1 2 3 4\n";
+  std::ofstream(dir + "/rail.obj") << "v 0 0 0\nv 1 0 0\nv 1 0.05 0\nf 1 2 3\n";
+  std::filesystem::copy_file(std::string(SMOKEVIS_SOURCE_DIR) + "/tests/data/ies/asymmetric.ies", dir + "/downlight.ies",
+                             std::filesystem::copy_options::overwrite_existing);
+  Scene s = loadSceneFromString(doc.substr(a, b - a), dir, "example.json");
+  EXPECT_EQ(s.name, "corridor-demo");
+  EXPECT_EQ(s.object_names.size(), 5u);
+  ASSERT_EQ(s.lights.size(), 6u);  // exit sign, ceiling panel, 2 spots, point, sun
+  EXPECT_EQ(s.lights[0].name, "exit_sign");
+  EXPECT_LT(s.mesh.geometricNormal(s.lights[0].tri_begin).z, 0);  // faces the camera
+  EXPECT_LT(s.mesh.geometricNormal(s.lights[1].tri_begin).y, 0);  // ceiling panel faces down
+  EXPECT_NEAR(photometric(s.lights[0].spectrum), 200, 1e-3);
+  EXPECT_NEAR(photometric(s.lights[1].spectrum) * kPiD * s.lights[1].area, 3000, 3000 * 1e-5);
+  EXPECT_NEAR(s.lights[1].area, 0.36, 1e-6);
+  EXPECT_NEAR(photometric(s.lights[5].spectrum), 80000, 80000 * 1e-5);
+  EXPECT_NEAR(s.camera.position.z, 0.5, 1e-6);
 }
 
 // --- malformed inputs: each names the file, the JSON path and what is expected -----------------
