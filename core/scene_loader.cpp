@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <optional>
 #include <algorithm>
@@ -654,14 +655,19 @@ void Loader::lights(const json& j, const std::string& path) {
     Light l;
     l.name = optional(o, "name") ? string(o["name"], p + "/name") : type + "#" + std::to_string(li);
     if (type == "point") {
-      checkKeys(o, p, {"type", "name", "position", "intensity", "spectrum"});
+      checkKeys(o, p, {"type", "name", "position", "intensity", "flux", "spectrum"});
       l.kind = LightKind::Point;
       l.position = toMetres(vec3(required(o, p, "position", "[x, y, z]"), p + "/position"), p + "/position");
-      l.intensity_cd = positive(required(o, p, "intensity", "luminous intensity in cd"), p + "/intensity", "intensity (cd)");
+      if (o.contains("intensity") == o.contains("flux"))
+        fail(p + "/intensity", "give exactly one of \"intensity\" (cd) and \"flux\" (lm; I = flux / 4 pi)");
+      if (o.contains("flux"))
+        l.intensity_cd = positive(o["flux"], p + "/flux", "luminous flux (lm)") / (4 * kPiD);
+      else
+        l.intensity_cd = positive(o["intensity"], p + "/intensity", "intensity (cd)");
       l.spectrum = shape(required(o, p, "spectrum", "relative spectral distribution"), p + "/spectrum");
       l.frame = Frame::fromZ({0, 0, 1});
     } else if (type == "spot") {
-      checkKeys(o, p, {"type", "name", "position", "aim", "direction", "c0_direction", "intensity", "ies", "cone", "spectrum"});
+      checkKeys(o, p, {"type", "name", "position", "aim", "direction", "c0_direction", "intensity", "ies", "flux", "cone", "spectrum"});
       l.kind = LightKind::Spot;
       l.position = toMetres(vec3(required(o, p, "position", "[x, y, z]"), p + "/position"), p + "/position");
       Vec3d axis;
@@ -698,8 +704,19 @@ void Loader::lights(const json& j, const std::string& path) {
         } catch (const InputError& e) {
           fail(p + "/ies", e.what());
         }
+        if (const json* fj = optional(o, "flux")) {  // rescale (e.g. relative photometry) to this total flux
+          const double phi = positive(*fj, p + "/flux", "luminous flux (lm)");
+          if (!(l.ies->total_lumens > 0)) fail(p + "/ies", "the IES distribution emits no light; it cannot be scaled to a flux");
+          auto scaled = std::make_shared<IesProfile>(*l.ies);
+          const double k = phi / l.ies->total_lumens;
+          for (auto& row : scaled->candela)
+            for (double& c : row) c *= k;
+          scaled->total_lumens = phi;
+          l.ies = scaled;
+        }
         l.intensity_cd = l.ies->maxCandela();
       } else {
+        if (o.contains("flux")) fail(p + "/flux", "flux scales an IES distribution; a cone spot takes \"intensity\" (cd on the axis)");
         l.intensity_cd = positive(required(o, p, "intensity", "luminous intensity on the axis in cd (or an \"ies\" file)"), p + "/intensity", "intensity (cd)");
         if (!o.contains("cone")) fail(p + "/cone", "a spot without an IES file needs a cone {\"inner\": deg, \"outer\": deg}");
       }
@@ -755,12 +772,61 @@ void Loader::media(const json& j, const std::string& path) {
   loadMediaSection(j, file_, base_, scene_);
 }
 
+// nlohmann::json keeps the last of duplicate keys silently; a duplicate is almost always a
+// copy-paste mistake, so it is refused, at its JSON path, while parsing.
+class DuplicateKeyCheck {
+ public:
+  explicit DuplicateKeyCheck(const std::string& file) : file_(file) {}
+  bool operator()(int, json::parse_event_t ev, json& parsed) {
+    switch (ev) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        countElement();
+        stack_.push_back(Frame{ev == json::parse_event_t::array_start, -1, {}, {}});
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        if (!stack_.empty()) stack_.pop_back();
+        break;
+      case json::parse_event_t::key: {
+        Frame& f = stack_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second) throw InputError(file_, path(), "duplicate key (each key may appear once)");
+        break;
+      }
+      case json::parse_event_t::value:
+        countElement();
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    long index;
+    std::set<std::string> keys;
+    std::string key;
+  };
+  void countElement() {
+    if (!stack_.empty() && stack_.back().array) ++stack_.back().index;
+  }
+  std::string path() const {
+    std::string s;
+    for (const Frame& f : stack_) s += "/" + (f.array ? std::to_string(f.index) : escapeKey(f.key));
+    return s;
+  }
+  std::string file_;
+  std::vector<Frame> stack_;
+};
+
 }  // namespace
 
 Scene loadSceneFromString(const std::string& text, const std::string& base_dir, const std::string& file) {
   json root;
   try {
-    root = json::parse(text);
+    DuplicateKeyCheck check(file);
+    root = json::parse(text, std::ref(check));
   } catch (const json::exception& e) {  // parse_error, or out_of_range 406 (number overflow)
     std::string msg = e.what();
     const size_t k = msg.find("] ");

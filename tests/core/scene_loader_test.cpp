@@ -201,6 +201,19 @@ TEST(SceneLoader, SpotWithIesFrameAndCandela) {
   EXPECT_NEAR(t.lights[0].ies->candelaAt(t.lights[0].frame.toLocal(normalize(Vec3(0, -1, -1)))), 160, 1e-2);  // C = 0
 }
 
+TEST(SceneLoader, PointFluxAndIesFluxRescale) {
+  json j = baseScene();
+  j["lights"] = json::parse(R"([{"type": "point", "position": [0, 1, 0], "flux": 800, "spectrum": {"illuminant": "A"}},
+                                {"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "ies": "../ies/isotropic.ies",
+                                 "flux": 1000, "spectrum": {"illuminant": "A"}}])");
+  Scene s = load(j);
+  EXPECT_NEAR(s.lights[0].intensity_cd * 4 * kPiD, 800, 1e-9);
+  EXPECT_NEAR(s.lights[1].ies->total_lumens, 1000, 1e-9);
+  EXPECT_NEAR(s.lights[1].ies->candelaAt(30, 10), 1000 / (4 * kPiD), 1e-9);  // isotropic file: I = flux / 4 pi
+  j["lights"][0]["intensity"] = 3;
+  expectErrorJ(j, "/lights/0/intensity", "exactly one of");
+}
+
 TEST(SceneLoader, SpotWithCone) {
   json j = baseScene();
   j["lights"] = json::parse(R"([{"type": "spot", "position": [0, 3, 0], "direction": [0, -1, 0], "intensity": 800,
@@ -334,6 +347,14 @@ TEST(SceneLoader, DocumentationExampleLoads) {
 // --- malformed inputs: each names the file, the JSON path and what is expected -----------------
 
 TEST(SceneLoaderErrors, InvalidJson) { expectError("{\"format\": \"smokevis-scene/1\",", "", "invalid JSON"); }
+
+TEST(SceneLoaderErrors, DuplicateKey) {
+  expectError(R"({"format": "smokevis-scene/1", "materials": {"a": {"reflectance": {"constant": 0.5}}},
+      "objects": [{"type": "quad", "material": "a", "vertices": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]]},
+                  {"type": "quad", "material": "a", "material": "b", "vertices": []}]})",
+              "/objects/1/material", "duplicate key");
+  expectError(R"({"format": "smokevis-scene/1", "format": "smokevis-scene/1"})", "/format", "duplicate key");
+}
 
 TEST(SceneLoaderErrors, MissingAndWrongFormat) {
   json j = baseScene();
