@@ -42,6 +42,9 @@ class Medium;  // core/media.h
 struct Scene {
   std::string file;  // the JSON it came from ("" if built in code)
   std::string name;
+  // Length unit of the scene JSON in metres (1 for "m", 0.001 for "mm"). Everything in the Scene is
+  // already in metres; this is for readers of later sections (e.g. "media") that parse positions.
+  double units_to_metres = 1.0;
   TriangleMesh mesh;
   std::vector<std::string> object_names;
   std::vector<Material> materials;

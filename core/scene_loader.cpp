@@ -256,6 +256,7 @@ void Loader::units(const json& j, const std::string& path) {
   if (u == "m") unit_ = 1.0;
   else if (u == "mm") unit_ = 1e-3;
   else fail(path, "expected \"m\" or \"mm\", got \"" + u + "\"");
+  scene_.units_to_metres = unit_;
 }
 
 // --- spectra -------------------------------------------------------------------------------------
@@ -764,6 +765,8 @@ void Loader::camera(const json& j, const std::string& path) {
   c.vfov_degrees = float(vfov);
   if (const json* w = optional(j, "width")) c.width = integer(*w, path + "/width", 1, 65536);
   if (const json* h = optional(j, "height")) c.height = integer(*h, path + "/height", 1, 65536);
+  if (double(c.width) * c.height > double(1 << 26))
+    fail(path + "/width", "width x height must be at most 67108864 pixels (8192 x 8192), got " + std::to_string(c.width) + " x " + std::to_string(c.height));
   scene_.camera = c;
 }
 

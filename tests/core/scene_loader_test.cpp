@@ -83,6 +83,8 @@ TEST(SceneLoader, MillimetreUnits) {
   EXPECT_NEAR(s.camera.look_at.x, 0.5, 1e-6);
   EXPECT_NEAR(s.lights[0].position.y, 0.2, 1e-6);
   EXPECT_NEAR(s.lights[0].position.z, 0.3, 1e-6);
+  EXPECT_DOUBLE_EQ(s.units_to_metres, 1e-3);
+  EXPECT_DOUBLE_EQ(load(baseScene()).units_to_metres, 1.0);
 }
 
 TEST(SceneLoader, TransformScaleThenRotateThenTranslate) {
@@ -465,6 +467,9 @@ TEST(SceneLoaderErrors, DegenerateCamera) {
   expectErrorJ(j, "/camera/width", "expected an integer in [1, 65536]");
   j["camera"]["width"] = 12.5;
   expectErrorJ(j, "/camera/width", "expected an integer, got a number with a fraction");
+  j["camera"]["width"] = 65536;
+  j["camera"]["height"] = 65536;
+  expectErrorJ(j, "/camera/width", "at most 67108864 pixels");
 }
 
 TEST(SceneLoaderErrors, UnknownMaterialNamesPath) {
