@@ -1,0 +1,54 @@
+// `smokevis scene-info`: runs the real binary.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct CliResult {
+  int rc;
+  std::string out;
+};
+
+CliResult runCli(const std::string& args) {
+  const std::string cmd = std::string(SMOKEVIS_BIN_DIR) + "/smokevis " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+}  // namespace
+
+TEST(SceneInfo, CornellBoxSummaryInPhotometricUnits) {
+  const CliResult r = runCli("scene-info --json " + std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/cornell-box/scene.json");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["triangles"], 38);
+  ASSERT_EQ(j["lights"].size(), 1u);
+  EXPECT_EQ(j["lights"][0]["kind"], "area");
+  EXPECT_NEAR(j["lights"][0]["flux_lm"].get<double>(), 400, 0.01);
+  EXPECT_NEAR(j["lights"][0]["luminance_cd_m2"].get<double>(), 400 / (3.14159265358979 * 0.01365), 0.5);
+  EXPECT_EQ(j["camera"]["width"], 256);
+}
+
+TEST(SceneInfo, BadSceneExitsWithCode2AndNamesThePath) {
+  const std::string f = testing::TempDir() + "/bad_scene.json";
+  std::ofstream(f) << R"({"format": "smokevis-scene/1", "camera": {"position": [0,0,0], "look_at": [0,0,0], "vfov": 40}})";
+  const CliResult r = runCli("scene-info " + f);
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find(f + ": /camera/look_at: look_at must differ from position"), std::string::npos) << r.out;
+  const CliResult m = runCli("scene-info " + testing::TempDir() + "/no_such_scene.json");
+  EXPECT_EQ(m.rc, 2);
+  EXPECT_NE(m.out.find("cannot open scene file"), std::string::npos) << m.out;
+}
