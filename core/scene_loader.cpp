@@ -194,6 +194,27 @@ class Loader {
     return p.string();
   }
 
+  // The single value column of a CSV spectrum file (when "column" is not given).
+  std::string onlyCsvColumn(const std::string& f, const std::string& path) const {
+    std::ifstream in(f);
+    std::string line;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.empty() || line[0] == '#') continue;
+      std::vector<std::string> cols;
+      std::stringstream ss(line);
+      std::string c;
+      while (std::getline(ss, c, ',')) {
+        const size_t a = c.find_first_not_of(' '), b = c.find_last_not_of(' ');
+        cols.push_back(a == std::string::npos ? "" : c.substr(a, b - a + 1));
+      }
+      if (cols.size() == 2) return cols[1];
+      cols.erase(cols.begin());
+      fail(path, "the CSV file has " + std::to_string(cols.size()) + " value columns (" + joinKeys(cols) + "): name one with \"column\"");
+    }
+    fail(path, "the CSV file has no header line");
+  }
+
   // --- pieces ---
   Spectrum spectrum(const json& j, const std::string& path, SpectrumUse use, bool* from_rgb = nullptr) const;
   Spectrum shape(const json& j, const std::string& path) const;  // emission spectrum with photometric() == 1
@@ -292,7 +313,7 @@ Spectrum Loader::spectrum(const json& j, const std::string& path, SpectrumUse us
     const json& v = j[kind];
     if (kind == "csv") {
       const std::string f = resolve(string(v, kp), kp);
-      const std::string column = string(required(j, path, "column", "the CSV column to read"), path + "/column");
+      const std::string column = optional(j, "column") ? string(j["column"], path + "/column") : onlyCsvColumn(f, kp);
       try {
         s = spectrumFromCsv(f, column);
       } catch (const InputError& e) {

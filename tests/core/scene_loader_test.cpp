@@ -401,6 +401,17 @@ TEST(SceneLoaderErrors, MissingFiles) {
   expectErrorJ(j, "/lights/0/ies", "file 'gone.ies' not found");
 }
 
+TEST(SceneLoader, CsvWithOneValueColumnNeedsNoColumnName) {
+  json j = baseScene();
+  j["spectra"] = json::parse(R"({"led": {"csv": "../../../scenes/cornell-box/light_emission.csv"}})");
+  j["objects"][0]["emission"] = json::parse(R"({"luminance": 100, "spectrum": "led"})");
+  Scene s = load(j);
+  EXPECT_NEAR(photometric(s.lights[0].spectrum), 100, 1e-3);
+  EXPECT_EQ(s.lights[0].spectrum[0], 0.0f);  // the measured light spectrum is 0 below 400 nm
+  j["spectra"] = json::parse(R"({"x": {"csv": "spectra.csv"}})");
+  expectErrorJ(j, "/spectra/x/csv", "2 value columns (flat, ramp): name one with \"column\"");
+}
+
 TEST(SceneLoaderErrors, CsvColumnMissingNamesBothFiles) {
   json j = baseScene();
   j["spectra"] = json::parse(R"({"x": {"csv": "spectra.csv", "column": "blue"}})");
