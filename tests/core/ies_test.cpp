@@ -124,6 +124,21 @@ TEST(Ies, BilateralSymmetry) {
   EXPECT_EQ(p->candelaAt(91, 0), 0.0);
 }
 
+TEST(Ies, BilateralAbout90To270Plane) {
+  // C = 90, 180, 270 (LM-63-2002: symmetric about the 90-270 plane, so C -> 180 - C), gamma 0, 90.
+  auto p = loadIes(writeTemp("b90.ies", "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 3 1 2 0 0 0\n1 1 0\n0 90\n90 180 270\n"
+                                        "50 10\n50 20\n50 40\n"));
+  EXPECT_NEAR(p->candelaAt(90, 0), 20, 1e-9);     // -> 180
+  EXPECT_NEAR(p->candelaAt(90, 45), 15, 1e-9);    // -> 135
+  EXPECT_NEAR(p->candelaAt(90, 300), 20 + 20 * 60.0 / 90, 1e-9);  // -> 240
+  EXPECT_NEAR(p->candelaAt(90, 225), 30, 1e-9);   // tabulated range
+  // Phi = 2 x int over C in [90, 270] of the bilinear interpolant; per C plane
+  // int_0^{pi/2} (I0 (1 - 2g/pi) + I1 2g/pi) sin g dg = I0 (1 - 2/pi) + I1 (2/pi).
+  auto plane = [](double i0, double i1) { return i0 * (1 - 2 / kPiD) + i1 * 2 / kPiD; };
+  const double expected = 2 * (kPiD / 4) * (plane(50, 10) + 2 * plane(50, 20) + plane(50, 40));
+  EXPECT_NEAR(p->total_lumens, expected, 1e-9 * expected);
+}
+
 TEST(Ies, RotationallySymmetricSingleC) {
   auto p = loadIes(fixture("isotropic.ies"));
   EXPECT_EQ(p->horizontal_deg.size(), 1u);
