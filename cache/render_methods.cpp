@@ -1,6 +1,15 @@
 #include "cache/render_methods.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
 #include "core/error.h"
+#include "core/sampler.h"
 
 namespace smokevis {
 
@@ -28,6 +37,78 @@ MethodResult renderWithMethod(const std::string& method, const Scene& scene, con
   r.stats = {{"method", method}, {"wall_seconds", st.wall_seconds}, {"rays", st.rays},
              {"nonfinite_rejected", st.nonfinite_rejected}};
   return r;
+}
+
+namespace {
+// Path-traced sensors: `samples` irradiance samples per sensor (PathTracer::irradianceSample), each
+// sensor its own sampler stream (so results do not depend on the thread count); the standard error
+// of lux is the sample standard deviation / sqrt(N) (conservative for the low-discrepancy sampler).
+std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTracer& tracer,
+                                               const std::vector<Sensor>& sensors, int samples,
+                                               const RenderSettings& settings, nlohmann::json* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const PathTracer pt(scene, tracer);
+  std::vector<SensorResult> out(sensors.size());
+  const int N = std::max(1, samples);
+  std::atomic<uint64_t> rays{0}, rejected{0};
+  auto one = [&](size_t i) {
+    const Vec3 n = normalize(sensors[i].n);
+    Sampler sampler(settings.seed);
+    uint64_t r = 0, rej = 0;
+    std::array<double, kSpectrumBands> acc{};
+    double sum = 0, sum2 = 0;
+    for (int s = 0; s < N; ++s) {
+      sampler.startStream(hashCombine(0x5e4503ull, i), uint32_t(s));
+      const Spectrum E = pt.irradianceSample(sensors[i].p, n, sampler, &r);
+      if (!E.isFinite()) {
+        ++rej;
+        continue;
+      }
+      for (int b = 0; b < kSpectrumBands; ++b) acc[b] += E[b];
+      const double lux = photometric(E);
+      sum += lux;
+      sum2 += lux * lux;
+    }
+    SensorResult& res = out[i];
+    for (int b = 0; b < kSpectrumBands; ++b) res.irradiance[b] = float(acc[b] / N);
+    res.lux = photometric(res.irradiance);
+    const double mean = sum / N;
+    const double var = N > 1 ? std::max(0.0, (sum2 - N * mean * mean) / (N - 1)) : 0.0;
+    res.lux_stderr = std::sqrt(var / N);
+    rays += r;
+    rejected += rej;
+  };
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, sensors.size()), [&](const tbb::blocked_range<size_t>& rg) {
+      for (size_t i = rg.begin(); i != rg.end(); ++i) one(i);
+    });
+  });
+  if (stats) {
+    (*stats)["method"] = "pt";
+    (*stats)["samples"] = N;
+    (*stats)["sensors"] = sensors.size();
+    (*stats)["rays"] = rays.load();
+    (*stats)["nonfinite_rejected"] = rejected.load();
+    (*stats)["wall_seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return out;
+}
+}  // namespace
+
+std::vector<SensorResult> irradianceWithMethod(const std::string& method, const Scene& scene,
+                                               const RayTracer& tracer, const std::vector<Sensor>& sensors,
+                                               int samples, const RenderSettings& settings,
+                                               const CacheParams&, CacheState*, nlohmann::json* stats) {
+  requireKnown(method);
+  for (size_t i = 0; i < sensors.size(); ++i) {
+    const Sensor& s = sensors[i];
+    if (!isFinite(s.p) || !isFinite(s.n) || !(lengthSquared(s.n) > 0))
+      throw InputError("", "sensors/" + std::to_string(i),
+                       "sensor needs a finite position and a finite non-zero normal (x,y,z,nx,ny,nz)");
+  }
+  if (samples < 1) throw InputError("", "samples", "need at least 1 sample per sensor");
+  return irradiancePathTraced(scene, tracer, sensors, samples, settings, stats);
 }
 
 }  // namespace smokevis

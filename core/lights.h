@@ -21,6 +21,8 @@
 
 namespace smokevis {
 
+struct TriangleMesh;  // core/scene.h
+
 enum class LightKind : uint8_t { Point, Spot, Directional, Area };
 
 struct Light {
@@ -40,5 +42,29 @@ struct Light {
   float area = 0;
   bool two_sided = false;
 };
+
+// --- evaluation (core/lights.cpp) -------------------------------------------------------------
+// Luminous intensity in cd of a point/spot light towards world direction `dir` (unit, pointing away
+// from the light): IES candela (local frame: -z nadir, +x = C0) or intensity_cd, times the spot's
+// cone falloff (smoothstep between cos_outer and cos_inner about the axis -frame.z) when there is no
+// IES profile.
+double candelaToward(const Light& light, const Vec3& dir);
+// Spectral intensity (W sr^-1 nm^-1) of a point/spot light towards `dir` = spectrum * candela.
+inline Spectrum intensityToward(const Light& light, const Vec3& dir) {
+  return light.spectrum * float(candelaToward(light, dir));
+}
+// Total luminous intensity integrated over the sphere, lm (point/spot: integral of candela over
+// solid angle; IES: the profile's total lumens).
+double luminousFluxOfPointLight(const Light& light);
+// Emitted luminous flux (lm) of a light, used for power-proportional light selection. Directional
+// lights: illuminance times the area of a disc of the scene's bounding radius.
+double luminousFlux(const Light& light, const TriangleMesh& mesh, float scene_radius);
+// Emitted radiance of an area light seen from direction `wo` (unit, from the surface towards the
+// viewer) at a triangle with unit geometric normal ng: spectrum on the front side (or both sides if
+// two_sided), zero behind.
+inline Spectrum areaRadiance(const Light& light, const Vec3& ng, const Vec3& wo) {
+  const float c = dot(ng, wo);
+  return (c > 0.0f || (light.two_sided && c < 0.0f)) ? light.spectrum : Spectrum(0.0f);
+}
 
 }  // namespace smokevis

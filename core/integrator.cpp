@@ -1,0 +1,190 @@
+#include "core/integrator.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+
+#include "core/sampler.h"
+
+namespace smokevis {
+
+namespace {
+constexpr float kMaxSurvival = 0.99f;
+}
+
+Vec3 sampleCosineHemisphere(Vec2 u) {
+  // Concentric mapping of [0,1)^2 to the unit disk (Shirley & Chiu 1997), lifted to the hemisphere.
+  const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
+  float r, phi;
+  if (a == 0.0f && b == 0.0f) return {0, 0, 1};
+  if (std::fabs(a) > std::fabs(b)) {
+    r = a;
+    phi = (kPi / 4.0f) * (b / a);
+  } else {
+    r = b;
+    phi = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
+  }
+  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
+}
+
+PathTracer::PathTracer(const Scene& scene, const RayTracer& tracer)
+    : scene_(scene), tracer_(tracer), lights_(scene) {}
+
+Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const {
+  const float u_select = sampler.get1D();
+  const Vec2 u = sampler.get2D();
+  LightSample ls;
+  if (!lights_.sample(p, n, u_select, u, &ls)) return Spectrum(0.0f);
+  const Vec3 o = offsetRayOrigin(p, n);
+  ++*rays;
+  const bool vis = ls.infinite ? !tracer_.occluded(Ray{o, ls.wi, kInfinity}) : tracer_.visible(o, ls.target);
+  if (!vis) return Spectrum(0.0f);
+  if (mis && !ls.delta) return ls.E * powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
+  return ls.E;
+}
+
+Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays, const PathStart& start,
+                        SurfaceHit* first_hit, bool* hit_anything) const {
+  if (hit_anything) *hit_anything = false;
+  Spectrum L(0.0f), beta(1.0f);
+  Ray ray = camera_ray;
+  float prev_pdf = start.prev_pdf;  // solid-angle pdf of the BSDF sample that made `ray` (0: none)
+  bool count_emission = start.first_emission;
+  const uint32_t dim0 = sampler.dimension();
+  for (uint32_t depth = 0;; ++depth) {
+    sampler.setDimension(dim0 + kDimsPerBounce * depth);
+    SurfaceHit hit;
+    ++*rays;
+    if (!tracer_.intersect(ray, &hit)) break;  // no environment light: escaping paths carry nothing
+    if (depth == 0) {
+      if (first_hit) *first_hit = hit;
+      if (hit_anything) *hit_anything = true;
+    }
+    const Vec3 wo = -ray.d;
+
+    // Emission reached by the BSDF sample (MIS-weighted against the NEE done at the previous vertex).
+    if (hit.light >= 0 && count_emission) {
+      const Spectrum Le = areaRadiance(scene_.lights[hit.light], hit.ng, wo);
+      if (!Le.isBlack()) {
+        float w = 1.0f;
+        if (prev_pdf > 0) w = powerHeuristic(prev_pdf, lights_.pdfSolidAngle(hit.tri, hit.t, std::fabs(dot(hit.ng, wo))));
+        L += beta * Le * w;
+      }
+    }
+    count_emission = true;
+
+    if (hit.material >= scene_.materials.size()) break;
+    const Spectrum& rho = scene_.materials[hit.material].reflectance;
+    if (rho.isBlack()) break;
+    const Vec3 n = dot(hit.ng, wo) >= 0.0f ? hit.ng : -hit.ng;  // two-sided Lambertian
+
+    // Next-event estimation: f * E_s with f = rho / pi.
+    L += beta * rho * estimateDirect(hit.p, n, sampler, rays, true) * kInvPi;
+
+    // Cosine-weighted continuation: f cos / pdf = rho.
+    const Vec3 wl = sampleCosineHemisphere(sampler.get2D());
+    if (!(wl.z > 0.0f)) break;
+    prev_pdf = wl.z * kInvPi;
+    beta *= rho;
+
+    // Russian roulette (no maximum depth).
+    const float u_rr = sampler.get1D();
+    if (depth >= 1) {
+      const float q = std::min(beta.maxValue(), kMaxSurvival);
+      if (!(u_rr < q)) break;
+      beta /= q;
+    }
+    ray = Ray{offsetRayOrigin(hit.p, n), Frame::fromZ(n).fromLocal(wl), kInfinity};
+  }
+  return L;
+}
+
+IrradianceSampleInfo PathTracer::irradianceSampleInfo(const Vec3& p, const Vec3& n, Sampler& sampler,
+                                                      uint64_t* rays) const {
+  IrradianceSampleInfo s;
+  const uint32_t dim0 = sampler.dimension();
+  s.nee = estimateDirect(p, n, sampler, rays, true);
+  sampler.setDimension(dim0 + 3);
+  const Vec3 wl = sampleCosineHemisphere(sampler.get2D());
+  if (!(wl.z > 0.0f)) return s;
+  s.wi = Frame::fromZ(n).fromLocal(wl);
+  sampler.setDimension(dim0 + kDimsPerBounce);
+  const Ray ray{offsetRayOrigin(p, n), s.wi, kInfinity};
+  SurfaceHit hit;
+  bool any = false;
+  s.cosine = Li(ray, sampler, rays, PathStart{wl.z * kInvPi, true}, &hit, &any) * kPi;
+  if (any) {
+    s.distance = hit.t;
+    s.hit_p = hit.p;
+  }
+  return s;
+}
+
+Image renderPathTraced(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                       const RenderSettings& settings, RenderStats* stats, const ProgressCallback& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int W = camera.width, H = camera.height;
+  Image img(W, H);
+  const PathTracer pt(scene, tracer);
+  constexpr int kTile = 16;
+  const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, ntiles = tx * ty;
+  const int spp = std::max(1, settings.spp);
+  std::atomic<uint64_t> rays{0}, rejected{0};
+  std::atomic<int> done{0};
+  std::atomic<bool> cancelled{false};
+  std::mutex progress_mutex;
+
+  auto renderTile = [&](int tile) {
+    if (cancelled.load(std::memory_order_relaxed)) return;
+    const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
+    const int x1 = std::min(W, x0 + kTile), y1 = std::min(H, y0 + kTile);
+    Sampler sampler(settings.seed);
+    uint64_t tile_rays = 0, tile_rejected = 0;
+    for (int y = y0; y < y1; ++y)
+      for (int x = x0; x < x1; ++x) {
+        std::array<double, kSpectrumBands> acc{};
+        for (int s = 0; s < spp; ++s) {
+          sampler.startPixelSample(x, y, uint32_t(s));
+          const Vec2 u = sampler.get2D();
+          const Ray ray = camera.generateRay(float(x) + u.x, float(y) + u.y);
+          const Spectrum L = pt.Li(ray, sampler, &tile_rays);
+          if (!L.isFinite()) {
+            ++tile_rejected;
+            continue;
+          }
+          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
+        }
+        Spectrum& px = img.at(x, y);
+        for (int b = 0; b < kSpectrumBands; ++b) px[b] = float(acc[b] / spp);
+      }
+    rays += tile_rays;
+    rejected += tile_rejected;
+    const int d = ++done;
+    if (progress) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      if (!progress(double(d) / ntiles)) cancelled = true;
+    }
+  };
+
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, ntiles, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int t = r.begin(); t != r.end(); ++t) renderTile(t);
+    });
+  });
+
+  if (stats) {
+    stats->rays = rays;
+    stats->nonfinite_rejected = rejected;
+    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return img;
+}
+
+}  // namespace smokevis
