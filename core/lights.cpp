@@ -58,10 +58,3 @@ double luminousFlux(const Light& light, const TriangleMesh& mesh, float scene_ra
 }
 
 }  // namespace smokevis
-
-// TEMPORARY until core/ies.cpp (the scene developer's IES parser) lands: a weak fallback so the
-// engine links; the real definitions override it.
-namespace smokevis {
-__attribute__((weak)) double IesProfile::candelaAt(const Vec3&) const { return 0.0; }
-__attribute__((weak)) double IesProfile::maxCandela() const { return 0.0; }
-}  // namespace smokevis
