@@ -6,9 +6,6 @@
 #include <filesystem>
 #include <string>
 
-#include <fstream>
-
-#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "client/commands.h"
@@ -30,15 +27,6 @@ inline void requireExtension(const std::string& path, const std::string& ext, co
   std::string lower;
   for (char c : e) lower += char(std::tolower(static_cast<unsigned char>(c)));
   if (lower != ext) throw UsageError(option + " " + path + ": expected a " + ext + " file name");
-}
-
-// Metres per scene unit, from the scene JSON's "units" ("m" default, "mm"); the loader has already
-// validated the file, so anything unreadable here falls back to metres.
-inline double sceneUnitToMetres(const std::string& scene_path) {
-  std::ifstream f(scene_path);
-  const nlohmann::json j = nlohmann::json::parse(f, nullptr, false);
-  if (j.is_object() && j.contains("units") && j["units"] == "mm") return 1e-3;
-  return 1.0;
 }
 
 // Progress bar with ETA on stderr (only when stderr is a terminal).

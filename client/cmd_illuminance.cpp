@@ -76,7 +76,7 @@ void runIlluminance(const IlluminanceOptions& o) {
   requireWritableOutput(o.out, "--out");
   requireWritableOutput(o.stats, "--stats");
   Scene scene = loadScene(o.scene);
-  const double unit = sceneUnitToMetres(o.scene);
+  const double unit = scene.units_to_metres;
   std::vector<std::string> rows;
   const std::vector<Sensor> sensors = readSensorsCsv(o.sensors, unit, &rows);
   const RayTracer tracer(scene);
