@@ -83,6 +83,7 @@ RayTracer::~RayTracer() {
 }
 
 bool RayTracer::intersect(const Ray& ray, SurfaceHit* hit) const {
+  if (recorder_) recorder_->push_back({ray, false});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
@@ -119,6 +120,7 @@ bool RayTracer::intersect(const Ray& ray, SurfaceHit* hit) const {
 }
 
 bool RayTracer::occluded(const Ray& ray) const {
+  if (recorder_) recorder_->push_back({ray, true});
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRay r;

@@ -9,6 +9,7 @@
 // re-computed from the barycentrics (not o + t d), which keeps their error at a few ULPs of |p|, the
 // error the offset is designed for.
 #include <cstdint>
+#include <vector>
 
 #include "core/scene.h"
 #include "core/vecmath.h"
@@ -61,6 +62,13 @@ class RayTracer {
   float boundsRadius() const { return radius_; }
   // The raw Embree scene (RTCScene), for benchmarks comparing against bare rtcIntersect1.
   void* embreeScene() const { return rtc_scene_; }
+  // Benchmarks: record every ray cast (closest-hit and occlusion) into `log` (nullptr = stop).
+  // Not thread-safe: record from a single-threaded render only.
+  struct RecordedRay {
+    Ray ray;
+    bool occlusion;
+  };
+  void setRecorder(std::vector<RecordedRay>* log) const { recorder_ = log; }
 
  private:
   const Scene& scene_;
@@ -68,6 +76,7 @@ class RayTracer {
   void* rtc_scene_ = nullptr;  // RTCScene
   Vec3 center_;
   float radius_ = 0;
+  mutable std::vector<RecordedRay>* recorder_ = nullptr;
 };
 
 }  // namespace smokevis

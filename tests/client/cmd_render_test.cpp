@@ -1,0 +1,152 @@
+// `smokevis render | illuminance | compare`: runs the real binary.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+struct CliResult {
+  int rc;
+  std::string out;
+};
+
+CliResult runCli(const std::string& args) {
+  const std::string cmd = std::string(SMOKEVIS_BIN_DIR) + "/smokevis " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string tmp(const std::string& name) { return testing::TempDir() + "/smokevis_cmd_render_" + name; }
+
+// Point light of I cd at height h over a black floor (scene in mm to exercise the unit handling).
+std::string pointScene() {
+  const std::string f = tmp("point.json");
+  std::ofstream(f) << R"({
+    "format": "smokevis-scene/1", "units": "mm",
+    "materials": {"black": {"reflectance": {"constant": 0.0}}},
+    "objects": [{"type": "quad", "material": "black",
+                 "vertices": [[-5000, 0, -5000], [-5000, 0, 5000], [5000, 0, 5000], [5000, 0, -5000]]}],
+    "lights": [{"type": "point", "position": [0, 2000, 0], "intensity": 300, "spectrum": {"illuminant": "A"}}],
+    "camera": {"position": [0, 1000, 4000], "look_at": [0, 0, 0], "vfov": 50, "width": 16, "height": 12}
+  })";
+  return f;
+}
+
+}  // namespace
+
+TEST(CmdRender, WritesExrPngAndStats) {
+  const std::string scene = pointScene();
+  const CliResult r = runCli("render " + scene + " --spp 4 --width 20 --height 10 --seed 3 --threads 1 --out " +
+                             tmp("a.exr") + " --png " + tmp("a.png") + " --stats " + tmp("a.json"));
+  ASSERT_EQ(r.rc, 0) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(tmp("a.exr")));
+  EXPECT_TRUE(std::filesystem::exists(tmp("a.png")));
+  std::ifstream sf(tmp("a.json"));
+  const auto j = nlohmann::json::parse(sf);
+  for (const char* k : {"wall_seconds", "rays", "spectral_bands", "width", "height", "spp", "method", "nonfinite_rejected"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_EQ(j["spectral_bands"], 41);
+  EXPECT_EQ(j["width"], 20);
+  EXPECT_EQ(j["height"], 10);
+  EXPECT_EQ(j["spp"], 4);
+  EXPECT_EQ(j["method"], "pt");
+  EXPECT_EQ(j["nonfinite_rejected"], 0);
+  EXPECT_GT(j["rays"].get<double>(), 0);
+  // Same seed, two threads: identical file; compare reports zero error.
+  const CliResult r2 = runCli("render " + scene + " --spp 4 --width 20 --height 10 --seed 3 --threads 2 --out " + tmp("b.exr"));
+  ASSERT_EQ(r2.rc, 0) << r2.out;
+  const CliResult c = runCli("compare --json " + tmp("a.exr") + " " + tmp("b.exr"));
+  ASSERT_EQ(c.rc, 0) << c.out;
+  const auto cj = nlohmann::json::parse(c.out);
+  EXPECT_EQ(cj["luminance"]["rel_rmse"].get<double>(), 0.0);
+  EXPECT_EQ(cj["bands"].size(), 41u);
+  const CliResult t = runCli("compare " + tmp("a.exr") + " " + tmp("b.exr"));
+  EXPECT_EQ(t.rc, 0);
+  EXPECT_NE(t.out.find("luminance"), std::string::npos);
+}
+
+TEST(CmdIlluminance, PointSourceInverseSquareThroughTheCli) {
+  const std::string scene = pointScene();
+  const std::string sensors = tmp("sensors.csv");
+  std::ofstream(sensors) << "x,y,z,nx,ny,nz\n# floor points, mm\n0,0,0,0,1,0\n1500,0,0,0,1,0\n-1000,0,2000,0,1,0\n0,1000,0,0,2,0\n";
+  const CliResult r = runCli("illuminance " + scene + " --sensors " + sensors + " --out " + tmp("lux.csv") + " --samples 8");
+  ASSERT_EQ(r.rc, 0) << r.out;
+  std::ifstream f(tmp("lux.csv"));
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(line, "x,y,z,nx,ny,nz,lux,lux_stderr");
+  const double pts[4][3] = {{0, 0, 0}, {1.5, 0, 0}, {-1, 0, 2}, {0, 1, 0}};
+  for (int i = 0; i < 4; ++i) {
+    ASSERT_TRUE(std::getline(f, line));
+    std::stringstream ss(line);
+    std::vector<double> v;
+    std::string cell;
+    while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+    ASSERT_EQ(v.size(), 8u);
+    const double dx = -pts[i][0], dy = 2 - pts[i][1], dz = -pts[i][2];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double ref = 300 * (dy / std::sqrt(d2)) / d2;
+    EXPECT_NEAR(v[6], ref, 0.01 * ref) << line;
+    EXPECT_LE(v[7], 0.003 * ref);
+  }
+}
+
+TEST(CmdRender, BadInputExitsWithCode2AndAClearMessage) {
+  const std::string scene = pointScene();
+  const std::string bad_csv = tmp("bad.csv"), nan_csv = tmp("nan.csv"), zero_csv = tmp("zero.csv"), not_exr = tmp("not.exr");
+  std::ofstream(bad_csv) << "1,2,3\n";
+  std::ofstream(nan_csv) << "0,0,0,0,1,0\n0,nan,0,0,1,0\n";
+  std::ofstream(zero_csv) << "0,0,0,0,0,0\n";
+  std::ofstream(not_exr) << "hello";
+  const std::string ok = " --out " + tmp("x.exr");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"render " + tmp("missing.json") + ok, "does not exist"},
+      {"render " + scene, "--out is required"},
+      {"render " + scene + " --spp 0" + ok, "--spp"},
+      {"render " + scene + " --width -3" + ok, "--width"},
+      {"render " + scene + " --method nonsense" + ok, "unknown method 'nonsense'"},
+      {"render " + scene + " --out /no/such/dir/x.exr", "does not exist; create it first"},
+      {"render " + scene + " --out " + tmp("x.png"), "expected a .exr file name"},
+      {"render " + scene + ok + " --rmin 2 --rmax 1", "--rmin"},
+      {"render " + scene + ok + " --threads -1", "--threads"},
+      {"render " + scene + ok + " --frobnicate", "frobnicate"},
+      {"illuminance " + scene + " --sensors " + bad_csv + " --out " + tmp("l.csv"), "line 1: expected 6 numbers"},
+      {"illuminance " + scene + " --sensors " + nan_csv + " --out " + tmp("l.csv"), "line 2"},
+      {"illuminance " + scene + " --sensors " + zero_csv + " --out " + tmp("l.csv"), "normal (nx,ny,nz) is zero"},
+      {"illuminance " + scene + " --sensors " + bad_csv + " --out " + tmp("l.csv") + " --samples 0", "--samples"},
+      {"compare " + not_exr + " " + not_exr, "cannot read as OpenEXR"},
+  };
+  for (const auto& [args, expect] : cases) {
+    const CliResult r = runCli(args);
+    EXPECT_EQ(r.rc, 2) << args << "\n" << r.out;
+    EXPECT_NE(r.out.find(expect), std::string::npos) << args << "\n" << r.out;
+  }
+  // Images of different sizes.
+  ASSERT_EQ(runCli("render " + scene + " --spp 1 --width 8 --height 8 --out " + tmp("s8.exr")).rc, 0);
+  ASSERT_EQ(runCli("render " + scene + " --spp 1 --width 9 --height 8 --out " + tmp("s9.exr")).rc, 0);
+  const CliResult m = runCli("compare " + tmp("s8.exr") + " " + tmp("s9.exr"));
+  EXPECT_EQ(m.rc, 2);
+  EXPECT_NE(m.out.find("same size"), std::string::npos) << m.out;
+}
+
+TEST(CmdRender, HelpOnEverySubcommand) {
+  for (const char* c : {"render", "illuminance", "compare"}) {
+    const CliResult r = runCli(std::string(c) + " --help");
+    EXPECT_EQ(r.rc, 0) << c;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << c;
+  }
+}
