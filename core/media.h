@@ -32,6 +32,7 @@
 // addKeyframe() must not run concurrently with lookups on the same Medium.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -168,12 +169,15 @@ class Medium {
   // Keyframe pair and blend weight at time t: value = (1 - w) * kf[i0] + w * kf[i1].
   void keyframeBlend(float time, int* i0, int* i1, float* w) const;
   float homogeneousExtinction() const { return sigma_ref_const_; }
+  float voxelSize() const { return voxel_size_; }
+  DensityQuantity quantity() const { return quantity_; }
+  float massExtinction() const { return mass_extinction_; }
 
  private:
+  friend class DensityLookup;
   Medium() = default;
   void updateScale();
   void rebuildMajorant();
-  float gridValue(int keyframe, const Vec3& p) const;
 
   enum class EmissionKind : uint8_t { None, Constant, Temperature, TemperatureGrid };
 
@@ -196,10 +200,29 @@ class Medium {
   float emission_temperature_ = 0;
   MediumKeyframe temperature_;
   int super_voxel_ = 8;
+  float voxel_size_ = 0;  // smallest voxel edge over the keyframes (m)
   std::unique_ptr<MajorantGrid> majorant_;
 };
 
 using MediaList = std::vector<std::shared_ptr<Medium>>;
+
+// Point lookups in one medium at one time, caching OpenVDB accessors between calls (use one per
+// thread and ray; cheap to construct, allocation-free). Medium::properties() etc. build one per call.
+class DensityLookup {
+ public:
+  DensityLookup(const Medium& medium, float time);
+  // sigma_ref(p) in 1/m (0 outside the region).
+  float referenceExtinction(const Vec3& p);
+  MediumProperties properties(const Vec3& p);
+  Spectrum emissionRadiance(const Vec3& p);
+  const Medium& medium() const { return *medium_; }
+
+ private:
+  const Medium* medium_;
+  int i0_ = 0, i1_ = 0;
+  float w_ = 0;
+  std::optional<openvdb::FloatGrid::ConstUnsafeAccessor> a0_, a1_, temp_;
+};
 
 // ---- transport through all media of a scene (their coefficients add) ----
 

@@ -1,0 +1,663 @@
+#include "core/media.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <mutex>
+
+#include <openvdb/tools/Interpolation.h>
+
+#include "core/error.h"
+#include "core/majorant_grid.h"
+
+namespace smokevis {
+
+// ---------------------------------------------------------------------------------------------
+// Phase function
+float henyeyGreenstein(float cos_theta, float g) {
+  const float denom = 1.0f + g * g - 2.0f * g * cos_theta;
+  return kInv4Pi * (1.0f - g * g) / (denom * std::sqrt(std::max(denom, 1e-12f)));
+}
+
+Vec3 sampleHenyeyGreenstein(const Vec3& d, float g, float u1, float u2, float* pdf) {
+  float cos_theta;
+  if (std::abs(g) < 1e-3f) {
+    cos_theta = 1.0f - 2.0f * u1;
+  } else {
+    const float sq = (1.0f - g * g) / (1.0f + g - 2.0f * g * u1);
+    cos_theta = (1.0f + g * g - sq * sq) / (2.0f * g);
+  }
+  cos_theta = std::clamp(cos_theta, -1.0f, 1.0f);
+  const float sin_theta = std::sqrt(std::max(0.0f, 1.0f - cos_theta * cos_theta));
+  const float phi = 2.0f * kPi * u2;
+  const Frame f = Frame::fromZ(d);
+  *pdf = henyeyGreenstein(cos_theta, g);
+  return normalize(f.fromLocal(Vec3(sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta)));
+}
+
+namespace {
+
+// Blackbody radiance table, 0..kTableMaxK in 10 K steps, band-averaged like blackbody().
+constexpr int kBlackbodySteps = 800;
+constexpr float kBlackbodyStepK = 10.0f;
+const std::vector<Spectrum>& blackbodyTable() {
+  static const std::vector<Spectrum> table = [] {
+    std::vector<Spectrum> t(kBlackbodySteps + 1);
+    for (int i = 1; i <= kBlackbodySteps; ++i) t[i] = blackbody(double(i) * kBlackbodyStepK);
+    return t;
+  }();
+  return table;
+}
+Spectrum blackbodyLookup(float T) {
+  if (!(T > 0)) return Spectrum(0.0f);
+  const std::vector<Spectrum>& tab = blackbodyTable();
+  const float f = T / kBlackbodyStepK;
+  if (f >= float(kBlackbodySteps)) return tab[kBlackbodySteps] * 0.0f + blackbody(T);  // rare: very hot
+  const int i = int(f);
+  const float w = f - float(i);
+  return tab[i] * (1.0f - w) + tab[i + 1] * w;
+}
+
+void initializeOpenVdb() {
+  static std::once_flag once;
+  std::call_once(once, [] { openvdb::initialize(); });
+}
+
+Vec3 toVec3(const openvdb::Vec3d& v) { return Vec3(float(v.x()), float(v.y()), float(v.z())); }
+
+// World box of the active voxels of a grid, grown by one voxel (trilinear support).
+Bounds3 activeWorldBounds(const openvdb::FloatGrid& grid) {
+  const openvdb::CoordBBox ib = grid.evalActiveVoxelBoundingBox();
+  Bounds3 w;
+  const openvdb::Vec3d a = ib.min().asVec3d() - openvdb::Vec3d(1.0), b = ib.max().asVec3d() + openvdb::Vec3d(1.0);
+  for (int i = 0; i < 8; ++i) {
+    const openvdb::Vec3d c((i & 1) ? b.x() : a.x(), (i & 2) ? b.y() : a.y(), (i & 4) ? b.z() : a.z());
+    w.expand(toVec3(grid.transform().indexToWorld(c)));
+  }
+  return w;
+}
+
+Bounds3 intersectBounds(const Bounds3& a, const Bounds3& b) {
+  Bounds3 r;
+  r.lo = vmax(a.lo, b.lo);
+  r.hi = vmin(a.hi, b.hi);
+  return r;
+}
+
+// Moller-Trumbore; returns t (any sign) or NaN when the line misses the triangle.
+float rayTriangle(const Vec3& o, const Vec3& d, const Vec3& p0, const Vec3& p1, const Vec3& p2) {
+  const Vec3 e1 = p1 - p0, e2 = p2 - p0;
+  const Vec3 pv = cross(d, e2);
+  const float det = dot(e1, pv);
+  if (std::abs(det) < 1e-20f) return std::numeric_limits<float>::quiet_NaN();
+  const float inv = 1.0f / det;
+  const Vec3 tv = o - p0;
+  const float u = dot(tv, pv) * inv;
+  if (u < 0.0f || u > 1.0f) return std::numeric_limits<float>::quiet_NaN();
+  const Vec3 qv = cross(tv, e1);
+  const float v = dot(d, qv) * inv;
+  if (v < 0.0f || u + v > 1.0f) return std::numeric_limits<float>::quiet_NaN();
+  return dot(e2, qv) * inv;
+}
+
+constexpr int kMaxMeshHits = 2 * Medium::kMaxIntervals + 2;
+
+// Sorted positive crossings of the ray (to infinity) with the mesh; returns the count (truncated).
+int meshCrossings(const std::vector<Vec3>& tris, const Vec3& o, const Vec3& d, float* hits, bool* odd) {
+  int n = 0, total = 0;
+  for (size_t i = 0; i + 2 < tris.size(); i += 3) {
+    const float t = rayTriangle(o, d, tris[i], tris[i + 1], tris[i + 2]);
+    if (!(t > 0.0f)) continue;
+    ++total;
+    if (n < kMaxMeshHits) {
+      int j = n++;
+      while (j > 0 && hits[j - 1] > t) { hits[j] = hits[j - 1]; --j; }
+      hits[j] = t;
+    } else if (t < hits[n - 1]) {  // keep the nearest ones
+      int j = n - 1;
+      while (j > 0 && hits[j - 1] > t) { hits[j] = hits[j - 1]; --j; }
+      hits[j] = t;
+    }
+  }
+  *odd = (total & 1) != 0;
+  return n;
+}
+
+float average(const Spectrum& s) { return s.average(); }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Construction
+Medium::~Medium() = default;
+
+std::shared_ptr<Medium> Medium::homogeneousBox(const std::string& name, const Bounds3& box, float extinction) {
+  std::shared_ptr<Medium> m(new Medium());
+  m->name_ = name;
+  m->region_ = Region::Box;
+  m->box_ = box;
+  m->bounds_ = box;
+  m->sigma_ref_const_ = extinction;
+  return m;
+}
+
+std::shared_ptr<Medium> Medium::homogeneousMesh(const std::string& name, const std::vector<Vec3>& corners,
+                                                float extinction) {
+  std::shared_ptr<Medium> m(new Medium());
+  m->name_ = name;
+  m->region_ = Region::Mesh;
+  m->mesh_ = corners;
+  for (const Vec3& p : corners) m->bounds_.expand(p);
+  m->box_ = m->bounds_;
+  m->sigma_ref_const_ = extinction;
+  return m;
+}
+
+std::shared_ptr<Medium> Medium::heterogeneous(const std::string& name, DensityQuantity quantity,
+                                              const Bounds3& bounds) {
+  std::shared_ptr<Medium> m(new Medium());
+  m->name_ = name;
+  m->region_ = Region::Box;
+  m->box_ = bounds;
+  m->quantity_ = quantity;
+  m->updateScale();
+  return m;
+}
+
+MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::string& grid_name, float time) {
+  initializeOpenVdb();
+  const std::string where = "grid '" + grid_name + "'";
+  if (!std::filesystem::is_regular_file(vdb_file))
+    throw InputError(vdb_file, where, "VDB file not found (paths are relative to the scene file)");
+  openvdb::io::File file(vdb_file);
+  openvdb::GridBase::Ptr base;
+  try {
+    file.open(false);
+    std::string names;
+    bool found = false;
+    for (auto it = file.beginName(); it != file.endName(); ++it) {
+      names += (names.empty() ? "" : ", ") + it.gridName();
+      if (it.gridName() == grid_name) found = true;
+    }
+    if (!found) {
+      file.close();
+      throw InputError(vdb_file, where, "no grid of that name; the file has: " + (names.empty() ? "(none)" : names));
+    }
+    base = file.readGrid(grid_name);
+    file.close();
+  } catch (const openvdb::Exception& e) {
+    throw InputError(vdb_file, where, std::string("cannot read VDB file: ") + e.what());
+  }
+  openvdb::FloatGrid::Ptr grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  if (!grid) throw InputError(vdb_file, where, "grid is of type " + base->valueType() + ", expected float (FloatGrid)");
+  MediumKeyframe kf;
+  kf.time = time;
+  kf.grid = grid;
+  kf.source = vdb_file + "\x1f" + grid_name;
+  validateGrid(kf);
+  return kf;
+}
+
+void Medium::validateGrid(const MediumKeyframe& kf) {
+  std::string file = kf.source, grid = kf.grid ? kf.grid->getName() : "";
+  if (const size_t s = kf.source.find('\x1f'); s != std::string::npos) {
+    file = kf.source.substr(0, s);
+    grid = kf.source.substr(s + 1);
+  }
+  const std::string where = "grid '" + grid + "'";
+  if (!kf.grid) throw InputError(file, where, "no grid");
+  if (!std::isfinite(kf.time)) throw InputError(file, where, "keyframe time must be finite");
+  const openvdb::FloatGrid& g = *kf.grid;
+  if (g.background() != 0.0f)
+    throw InputError(file, where, "background (inactive) value is " + std::to_string(g.background()) + ", expected 0");
+  if (g.tree().activeVoxelCount() == 0) throw InputError(file, where, "grid is empty (no active voxels)");
+  for (auto it = g.tree().cbeginValueAll(); it; ++it) {
+    const float v = *it;
+    if (std::isfinite(v) && v >= 0.0f) continue;
+    const openvdb::Coord c = it.getCoord();
+    const Vec3 w = toVec3(g.transform().indexToWorld(c));
+    throw InputError(file, where,
+                     std::string(std::isfinite(v) ? "negative value " + std::to_string(v) : "non-finite value (NaN/Inf)") +
+                         " at voxel (" + std::to_string(c.x()) + "," + std::to_string(c.y()) + "," +
+                         std::to_string(c.z()) + "), world (" + std::to_string(w.x) + "," + std::to_string(w.y) + "," +
+                         std::to_string(w.z) + "); values must be finite and >= 0");
+  }
+  const Bounds3 b = activeWorldBounds(g);
+  if (!isFinite(b.lo) || !isFinite(b.hi) || b.empty())
+    throw InputError(file, where, "grid transform gives non-finite world bounds");
+  if (!g.transform().isLinear()) throw InputError(file, where, "only linear (affine) grid transforms are supported");
+}
+
+void Medium::addKeyframe(MediumKeyframe kf) {
+  validateGrid(kf);
+  auto it = std::lower_bound(keyframes_.begin(), keyframes_.end(), kf.time,
+                             [](const MediumKeyframe& a, float t) { return a.time < t; });
+  if (it != keyframes_.end() && it->time == kf.time)
+    *it = std::move(kf);
+  else
+    keyframes_.insert(it, std::move(kf));
+  rebuildMajorant();
+}
+
+void Medium::updateScale() {
+  scale_ = quantity_ == DensityQuantity::SootDensity ? mass_extinction_ : 1.0f;
+  if (!keyframes_.empty()) rebuildMajorant();
+}
+
+void Medium::setSpectralExponent(float alpha, float lambda_ref_nm) {
+  for (int b = 0; b < kSpectrumBands; ++b) shape_[b] = std::pow(bandCenter(b) / lambda_ref_nm, -alpha);
+  shape_max_ = shape_.maxValue();
+}
+
+void Medium::setAlbedo(const Spectrum& albedo) {
+  for (int b = 0; b < kSpectrumBands; ++b) albedo_[b] = std::clamp(albedo[b], 0.0f, 1.0f);
+}
+
+void Medium::setEmission(const Spectrum& radiance) {
+  emission_ = radiance;
+  emission_kind_ = radiance.isBlack() ? EmissionKind::None : EmissionKind::Constant;
+}
+
+void Medium::setEmissionTemperature(float kelvin) {
+  emission_temperature_ = kelvin;
+  emission_ = blackbodyLookup(kelvin);
+  emission_kind_ = kelvin > 0 ? EmissionKind::Constant : EmissionKind::None;
+}
+
+void Medium::setEmissionTemperatureGrid(MediumKeyframe temperature) {
+  validateGrid(temperature);
+  blackbodyTable();
+  temperature_ = std::move(temperature);
+  emission_kind_ = EmissionKind::TemperatureGrid;
+}
+
+void Medium::setMajorantSuperVoxel(int voxels) {
+  super_voxel_ = voxels;
+  if (!keyframes_.empty()) rebuildMajorant();
+}
+
+void Medium::rebuildMajorant() {
+  Bounds3 b;
+  voxel_size_ = kInfinity;
+  for (const MediumKeyframe& kf : keyframes_) {
+    b.expand(activeWorldBounds(*kf.grid));
+    const openvdb::Vec3d vs = kf.grid->voxelSize();
+    voxel_size_ = std::min(voxel_size_, float(std::min(vs.x(), std::min(vs.y(), vs.z()))));
+  }
+  if (!box_.empty()) b = intersectBounds(b, box_);
+  bounds_ = b;
+  if (b.empty()) {  // grid entirely outside the clip box: an empty medium
+    majorant_.reset();
+    return;
+  }
+  majorant_ = std::make_unique<MajorantGrid>(MajorantGrid::forVoxelSize(b, voxel_size_, super_voxel_));
+  for (const MediumKeyframe& kf : keyframes_) majorant_->stampGrid(majorant_->addLayer(0.0f), *kf.grid, scale_);
+}
+
+void Medium::keyframeBlend(float time, int* i0, int* i1, float* w) const {
+  const int n = int(keyframes_.size());
+  *i0 = *i1 = 0;
+  *w = 0;
+  if (n <= 1 || !(time > keyframes_[0].time)) return;
+  if (time >= keyframes_[n - 1].time) {
+    *i0 = *i1 = n - 1;
+    return;
+  }
+  const auto it = std::upper_bound(keyframes_.begin(), keyframes_.end(), time,
+                                   [](float t, const MediumKeyframe& k) { return t < k.time; });
+  const int hi = int(it - keyframes_.begin());
+  *i0 = hi - 1;
+  *i1 = hi;
+  *w = (time - keyframes_[hi - 1].time) / (keyframes_[hi].time - keyframes_[hi - 1].time);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Queries
+bool Medium::inside(const Vec3& p) const {
+  if (!bounds_.contains(p)) return false;
+  if (region_ == Region::Box) return true;
+  float hits[kMaxMeshHits];
+  bool odd = false;
+  meshCrossings(mesh_, p, normalize(Vec3(0.5773f, 0.5774f, 0.5775f)), hits, &odd);
+  return odd;
+}
+
+int Medium::regionIntervals(const Ray& ray, float tmax, float* t0, float* t1) const {
+  if (bounds_.empty()) return 0;
+  Ray r = ray;
+  r.tmax = tmax;
+  float a, b;
+  if (!bounds_.intersect(r, &a, &b)) return 0;
+  if (region_ == Region::Box) {
+    if (!(b > a)) return 0;
+    t0[0] = a;
+    t1[0] = b;
+    return 1;
+  }
+  float hits[kMaxMeshHits];
+  bool odd = false;
+  const int n = meshCrossings(mesh_, ray.o, ray.d, hits, &odd);
+  bool in = odd;
+  float cur = 0;
+  int count = 0;
+  for (int i = 0; i <= n && count < kMaxIntervals; ++i) {
+    const float th = i < n ? hits[i] : kInfinity;
+    if (in) {
+      const float lo = cur, hi = std::min(th, tmax);
+      if (hi > lo) {
+        t0[count] = lo;
+        t1[count] = hi;
+        ++count;
+      }
+    }
+    if (th >= tmax) break;
+    in = !in;
+    cur = th;
+  }
+  return count;
+}
+
+DensityLookup::DensityLookup(const Medium& medium, float time) : medium_(&medium) {
+  if (!medium.keyframes_.empty()) {
+    medium.keyframeBlend(time, &i0_, &i1_, &w_);
+    if (w_ < 1.0f) a0_.emplace(medium.keyframes_[i0_].grid->tree());
+    if (w_ > 0.0f) a1_.emplace(medium.keyframes_[i1_].grid->tree());
+  }
+  if (medium.emission_kind_ == Medium::EmissionKind::TemperatureGrid) temp_.emplace(medium.temperature_.grid->tree());
+}
+
+float DensityLookup::referenceExtinction(const Vec3& p) {
+  const Medium& m = *medium_;
+  if (m.keyframes_.empty()) return m.inside(p) ? m.sigma_ref_const_ : 0.0f;
+  if (!m.bounds_.contains(p)) return 0.0f;
+  const openvdb::Vec3d wp(p.x, p.y, p.z);
+  float v = 0;
+  if (a0_) {
+    const openvdb::Vec3d ip = m.keyframes_[i0_].grid->transform().worldToIndex(wp);
+    v += (1.0f - w_) * openvdb::tools::BoxSampler::sample(*a0_, ip);
+  }
+  if (a1_) {
+    const openvdb::Vec3d ip = m.keyframes_[i1_].grid->transform().worldToIndex(wp);
+    v += w_ * openvdb::tools::BoxSampler::sample(*a1_, ip);
+  }
+  return std::max(0.0f, v * m.scale_);
+}
+
+Spectrum DensityLookup::emissionRadiance(const Vec3& p) {
+  const Medium& m = *medium_;
+  switch (m.emission_kind_) {
+    case Medium::EmissionKind::None: return Spectrum(0.0f);
+    case Medium::EmissionKind::Constant:
+    case Medium::EmissionKind::Temperature: return m.emission_;
+    case Medium::EmissionKind::TemperatureGrid: {
+      const openvdb::Vec3d ip = m.temperature_.grid->transform().worldToIndex(openvdb::Vec3d(p.x, p.y, p.z));
+      return blackbodyLookup(openvdb::tools::BoxSampler::sample(*temp_, ip));
+    }
+  }
+  return Spectrum(0.0f);
+}
+
+MediumProperties DensityLookup::properties(const Vec3& p) {
+  const Medium& m = *medium_;
+  MediumProperties r;
+  const float s = referenceExtinction(p);
+  const Spectrum st = m.shape_ * s;
+  r.sigma_s = st * m.albedo_;
+  r.sigma_a = st - r.sigma_s;
+  if (m.emission_kind_ != Medium::EmissionKind::None && s > 0) r.emission = emissionRadiance(p);
+  return r;
+}
+
+float Medium::referenceExtinction(const Vec3& p, float time) const {
+  DensityLookup l(*this, time);
+  return l.referenceExtinction(p);
+}
+MediumProperties Medium::properties(const Vec3& p, float time) const {
+  DensityLookup l(*this, time);
+  return l.properties(p);
+}
+Spectrum Medium::emissionRadiance(const Vec3& p, float time) const {
+  DensityLookup l(*this, time);
+  return l.emissionRadiance(p);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Majorant iteration
+MajorantIterator::MajorantIterator(const Medium& medium, const Ray& ray, float tmax, float time)
+    : medium_(&medium), ray_(ray), time_(time) {
+  count_ = medium.regionIntervals(ray, tmax, t0_, t1_);
+  medium.keyframeBlend(time, &i0_, &i1_, &w_);
+}
+
+bool MajorantIterator::startInterval() {
+  const MajorantGrid& g = *medium_->majorantGrid();
+  t_cursor_ = t0_[current_];
+  const Vec3 p = ray_.at(t_cursor_);
+  g.cellOf(p, &cell_[0], &cell_[1], &cell_[2]);
+  const Vec3 cs = g.cellSize();
+  for (int a = 0; a < 3; ++a) {
+    const float d = ray_.d[a];
+    const float lo = g.bounds().lo[a] + float(cell_[a]) * cs[a];
+    if (d > 0) {
+      step_[a] = 1;
+      t_next_[a] = (lo + cs[a] - ray_.o[a]) / d;
+      t_delta_[a] = cs[a] / d;
+    } else if (d < 0) {
+      step_[a] = -1;
+      t_next_[a] = (lo - ray_.o[a]) / d;
+      t_delta_[a] = -cs[a] / d;
+    } else {
+      step_[a] = 0;
+      t_next_[a] = kInfinity;
+      t_delta_[a] = kInfinity;
+    }
+  }
+  return true;
+}
+
+bool MajorantIterator::next(MajorantSegment* seg) {
+  if (!medium_) return false;
+  const float smax = medium_->shapeMax();
+  for (;;) {
+    if (!dda_active_) {
+      if (++current_ >= count_) return false;
+      if (medium_->isHomogeneous() || !medium_->majorantGrid()) {
+        if (medium_->isHomogeneous()) {
+          *seg = {t0_[current_], t1_[current_], medium_->homogeneousExtinction() * smax};
+          return true;
+        }
+        continue;  // empty heterogeneous medium
+      }
+      startInterval();
+      dda_active_ = true;
+    }
+    const MajorantGrid& g = *medium_->majorantGrid();
+    int axis = t_next_[0] < t_next_[1] ? 0 : 1;
+    if (t_next_[2] < t_next_[axis]) axis = 2;
+    const float t_end = std::min(t_next_[axis], t1_[current_]);
+    const float t_start = t_cursor_;
+    const float value = g.value(i0_, i1_, w_, cell_[0], cell_[1], cell_[2]);
+    if (t_end >= t1_[current_]) {
+      dda_active_ = false;
+    } else {
+      cell_[axis] += step_[axis];
+      t_next_[axis] += t_delta_[axis];
+      t_cursor_ = std::max(t_cursor_, t_end);
+      if (cell_[axis] < 0 || cell_[axis] >= g.resolution(axis)) dda_active_ = false;
+    }
+    if (t_end > t_start) {
+      *seg = {t_start, t_end, value * smax};
+      return true;
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Transport
+Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, float time) {
+  Spectrum tau(0.0f);
+  const float len = distance(a, b);
+  if (!(len > 0)) return tau;
+  const Ray ray{a, (b - a) / len};
+  for (const auto& mp : media) {
+    const Medium& m = *mp;
+    float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
+    const int n = m.regionIntervals(ray, len, t0, t1);
+    double sum = 0;
+    if (m.isHomogeneous()) {
+      for (int i = 0; i < n; ++i) sum += double(t1[i] - t0[i]);
+      sum *= m.homogeneousExtinction();
+    } else {
+      DensityLookup lookup(m, time);
+      const float h = 0.5f * m.voxelSize();
+      for (int i = 0; i < n; ++i) {
+        const float L = t1[i] - t0[i];
+        const int steps = std::max(1, int(std::ceil(L / h)));
+        const float dt = L / float(steps);
+        double s = 0;
+        for (int k = 0; k < steps; ++k) s += lookup.referenceExtinction(ray.at(t0[i] + (float(k) + 0.5f) * dt));
+        sum += s * dt;
+      }
+    }
+    tau += m.extinctionShape() * float(sum);
+  }
+  return tau;
+}
+
+Spectrum transmittance(const MediaList& media, const Vec3& a, const Vec3& b, float time, TrackingRng& rng) {
+  Spectrum T(1.0f);
+  const float len = distance(a, b);
+  if (!(len > 0)) return T;
+  const Ray ray{a, (b - a) / len};
+  for (const auto& mp : media) {
+    const Medium& m = *mp;
+    if (m.isHomogeneous()) {
+      float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
+      const int n = m.regionIntervals(ray, len, t0, t1);
+      float d = 0;
+      for (int i = 0; i < n; ++i) d += t1[i] - t0[i];
+      if (d > 0) T *= exp(m.extinctionShape() * (-m.homogeneousExtinction() * d));
+      continue;
+    }
+    // Ratio tracking: T *= 1 - sigma_t(x) / sigma_maj at tentative collisions x ~ sigma_maj.
+    MajorantIterator it(m, ray, len, time);
+    DensityLookup lookup(m, time);
+    MajorantSegment seg;
+    const Spectrum& shape = m.extinctionShape();
+    while (it.next(&seg)) {
+      if (!(seg.sigma_maj > 0)) continue;
+      float t = seg.t0;
+      for (;;) {
+        t -= std::log(1.0f - rng.uniform()) / seg.sigma_maj;
+        if (t >= seg.t1) break;
+        const float s = lookup.referenceExtinction(ray.at(t)) / seg.sigma_maj;
+        for (int k = 0; k < kSpectrumBands; ++k) T[k] *= 1.0f - shape[k] * s;
+        const float q = T.maxValue();
+        if (q < 0.1f) {  // Russian roulette on the transmittance estimate (unbiased)
+          if (!(q > 0) || rng.uniform() >= q) return Spectrum(0.0f);
+          T /= q;
+        }
+      }
+    }
+  }
+  return T;
+}
+
+namespace {
+constexpr int kMaxTrackedMedia = 8;
+
+struct CollisionStream {
+  MajorantIterator it;
+  MajorantSegment seg;
+  bool has_seg = false;
+  float cursor = 0;     // where the current exponential step started
+  float t = kInfinity;  // next tentative collision
+  float sigma_maj = 0;
+
+  // Next tentative collision after `cursor` against the piecewise-constant majorant.
+  void advance(TrackingRng& rng) {
+    float tau = -std::log(1.0f - rng.uniform());
+    while (has_seg) {
+      cursor = std::max(cursor, seg.t0);
+      if (seg.sigma_maj > 0) {
+        const float dt = tau / seg.sigma_maj;
+        if (cursor + dt < seg.t1) {
+          t = cursor + dt;
+          cursor = t;
+          sigma_maj = seg.sigma_maj;
+          return;
+        }
+        tau -= seg.sigma_maj * (seg.t1 - cursor);
+      }
+      has_seg = it.next(&seg);
+    }
+    t = kInfinity;
+  }
+};
+}  // namespace
+
+MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax, float time, TrackingRng& rng,
+                             Spectrum& beta, Spectrum& L) {
+  MediumEvent ev;
+  const int n = std::min(int(media.size()), kMaxTrackedMedia);
+  CollisionStream streams[kMaxTrackedMedia];
+  std::optional<DensityLookup> lookups[kMaxTrackedMedia];
+  for (int i = 0; i < n; ++i) {
+    streams[i].it = MajorantIterator(*media[i], ray, tmax, time);
+    streams[i].has_seg = streams[i].it.next(&streams[i].seg);
+    if (streams[i].has_seg) {
+      streams[i].cursor = streams[i].seg.t0;
+      streams[i].advance(rng);
+    }
+  }
+  for (;;) {
+    int k = -1;
+    float tk = tmax;
+    for (int i = 0; i < n; ++i)
+      if (streams[i].t < tk) {
+        tk = streams[i].t;
+        k = i;
+      }
+    if (k < 0) return ev;  // Escaped
+    CollisionStream& s = streams[k];
+    if (!lookups[k]) lookups[k].emplace(*media[k], time);
+    const Vec3 p = ray.at(tk);
+    const MediumProperties mp = lookups[k]->properties(p);
+    const float smaj = s.sigma_maj;
+    const float inv_maj = 1.0f / smaj;
+    if (media[k]->hasEmission()) L += beta * mp.sigma_a * mp.emission * inv_maj;
+    const Spectrum sigma_n = Spectrum(smaj) - mp.sigma_a - mp.sigma_s;
+    // History-aware event probabilities (Kutz et al. 2017, sec. 4.2): averages of beta * sigma.
+    Spectrum abs_n;
+    for (int b = 0; b < kSpectrumBands; ++b) abs_n[b] = std::abs(sigma_n[b]);
+    const float pa = average(beta * mp.sigma_a), ps = average(beta * mp.sigma_s), pn = average(beta * abs_n);
+    const float c = pa + ps + pn;
+    if (!(c > 0) || !std::isfinite(c)) {
+      ev.kind = MediumEvent::Absorbed;
+      ev.t = tk;
+      ev.p = p;
+      ev.medium = media[k].get();
+      beta = Spectrum(0.0f);
+      return ev;
+    }
+    const float u = rng.uniform() * c;
+    if (u < pa) {
+      ev.kind = MediumEvent::Absorbed;
+      ev.t = tk;
+      ev.p = p;
+      ev.medium = media[k].get();
+      return ev;
+    }
+    if (u < pa + ps) {
+      beta *= mp.sigma_s * (inv_maj * c / ps);
+      ev.kind = MediumEvent::Scattered;
+      ev.t = tk;
+      ev.p = p;
+      ev.medium = media[k].get();
+      return ev;
+    }
+    beta *= sigma_n * (inv_maj * c / pn);
+    s.advance(rng);
+  }
+}
+
+}  // namespace smokevis

@@ -1,0 +1,221 @@
+#include "core/media.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "core/majorant_grid.h"
+#include "tests/core/media_test_util.h"
+
+using namespace smokevis;
+using smokevis::testing::makeGrid;
+
+namespace {
+std::string errorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+MediumKeyframe kf(openvdb::FloatGrid::Ptr g, float t) {
+  MediumKeyframe k;
+  k.grid = g;
+  k.time = t;
+  k.source = "mem";
+  return k;
+}
+}  // namespace
+
+TEST(Medium, HomogeneousBoxCoefficients) {
+  auto m = Medium::homogeneousBox("fog", Bounds3{{0, 0, 0}, {1, 2, 3}}, 0.5f);
+  m->setAlbedo(Spectrum(0.8f));
+  EXPECT_FLOAT_EQ(m->referenceExtinction({0.5f, 1, 1}, 0), 0.5f);
+  EXPECT_FLOAT_EQ(m->referenceExtinction({1.5f, 1, 1}, 0), 0.0f);
+  const MediumProperties p = m->properties({0.5f, 1, 1}, 0);
+  EXPECT_NEAR(p.sigma_s[10], 0.4f, 1e-6);
+  EXPECT_NEAR(p.sigma_a[10], 0.1f, 1e-6);
+}
+
+TEST(Medium, SpectralShapePowerLaw) {
+  auto m = Medium::homogeneousBox("soot", Bounds3{{0, 0, 0}, {1, 1, 1}}, 1.0f);
+  m->setSpectralExponent(1.0f, 633.0f);
+  for (int b = 0; b < kSpectrumBands; ++b) EXPECT_NEAR(m->extinctionShape()[b], 633.0f / bandCenter(b), 1e-5);
+  EXPECT_NEAR(m->shapeMax(), 633.0f / 380.0f, 1e-5);
+}
+
+TEST(Medium, GridSamplesAtVoxelCentresAndHonoursTransform) {
+  // sigma = 1 + 2x + 3y + 4z is linear: trilinear interpolation reproduces it exactly inside.
+  auto g = makeGrid(10, 10, 10, 0.2, {5, -1, 2}, [](const openvdb::Vec3d& p) {
+    return float(1 + 2 * (p.x() - 5) + 3 * (p.y() + 1) + 4 * (p.z() - 2));
+  });
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  m->addKeyframe(kf(g, 0));
+  // voxel (0,0,0) centre is (5.1, -0.9, 2.1)
+  EXPECT_NEAR(m->referenceExtinction({5.1f, -0.9f, 2.1f}, 0), 1 + 0.2f + 0.3f + 0.4f, 1e-4);
+  EXPECT_NEAR(m->referenceExtinction({5.77f, -0.33f, 3.01f}, 0), 1 + 2 * 0.77f + 3 * 0.67f + 4 * 1.01f, 1e-3);
+  EXPECT_FLOAT_EQ(m->referenceExtinction({0, 0, 0}, 0), 0.0f);  // outside the region
+  // Bounds: active voxel centres 5.1..6.9, grown by one voxel.
+  EXPECT_NEAR(m->bounds().lo.x, 4.9f, 1e-4);
+  EXPECT_NEAR(m->bounds().hi.x, 7.1f, 1e-4);
+}
+
+TEST(Medium, SootDensityUsesMassExtinction) {
+  auto g = makeGrid(4, 4, 4, 0.25, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1e-4f; }, "soot_density");
+  auto m = Medium::heterogeneous("soot", DensityQuantity::SootDensity);
+  m->addKeyframe(kf(g, 0));
+  EXPECT_NEAR(m->referenceExtinction({0.5f, 0.5f, 0.5f}, 0), 0.87f, 1e-5);
+  m->setMassExtinction(10000);
+  EXPECT_NEAR(m->referenceExtinction({0.5f, 0.5f, 0.5f}, 0), 1.0f, 1e-5);
+}
+
+TEST(Medium, KeyframesBlendLinearlyAndClamp) {
+  auto a = makeGrid(4, 4, 4, 0.25, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1.0f; });
+  auto b = makeGrid(4, 4, 4, 0.25, {0, 0, 0}, [](const openvdb::Vec3d&) { return 3.0f; });
+  auto c = makeGrid(4, 4, 4, 0.25, {0, 0, 0}, [](const openvdb::Vec3d&) { return 0.5f; });
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  m->addKeyframe(kf(b, 10));
+  m->addKeyframe(kf(a, 0));  // out of order on purpose
+  const Vec3 p{0.5f, 0.5f, 0.5f};
+  EXPECT_FLOAT_EQ(m->referenceExtinction(p, -5), 1.0f);
+  EXPECT_FLOAT_EQ(m->referenceExtinction(p, 0), 1.0f);
+  EXPECT_NEAR(m->referenceExtinction(p, 2.5f), 1.5f, 1e-6);
+  EXPECT_FLOAT_EQ(m->referenceExtinction(p, 10), 3.0f);
+  EXPECT_FLOAT_EQ(m->referenceExtinction(p, 99), 3.0f);
+  m->addKeyframe(kf(c, 20));  // added at run time (the daemon's path)
+  EXPECT_NEAR(m->referenceExtinction(p, 15), 1.75f, 1e-6);
+  EXPECT_FLOAT_EQ(m->referenceExtinction(p, 30), 0.5f);
+  EXPECT_GE(m->majorantGrid()->maxValue(1, 2, 0.5f), 1.75f);
+}
+
+TEST(Medium, RejectsBadGridsNamingFileAndGrid) {
+  const std::string dir = smokevis::testing::tempDir("media_bad");
+  const std::string missing = dir + "/nope.vdb";
+  std::string e = errorOf([&] { Medium::readKeyframe(missing, "extinction", 0); });
+  EXPECT_NE(e.find("nope.vdb"), std::string::npos) << e;
+  EXPECT_NE(e.find("not found"), std::string::npos) << e;
+
+  auto good = makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1.0f; }, "extinction");
+  auto nan = makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d& p) { return p.x() > 0.5 ? NAN : 1.0f; }, "nan");
+  auto neg = makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return -1.0f; }, "negative");
+  auto empty = openvdb::FloatGrid::create(0.0f);
+  empty->setName("empty");
+  auto vec = openvdb::Vec3SGrid::create();
+  vec->setName("velocity");
+  vec->tree().setValue(openvdb::Coord(0, 0, 0), openvdb::Vec3f(1, 0, 0));
+  const std::string f = dir + "/grids.vdb";
+  smokevis::testing::writeGrids(f, {good, nan, neg, empty, vec});
+
+  EXPECT_NO_THROW(Medium::readKeyframe(f, "extinction", 0));
+  e = errorOf([&] { Medium::readKeyframe(f, "soot_density", 0); });
+  EXPECT_NE(e.find("grids.vdb"), std::string::npos) << e;
+  EXPECT_NE(e.find("'soot_density'"), std::string::npos) << e;
+  EXPECT_NE(e.find("extinction"), std::string::npos) << e;  // lists what the file has
+  e = errorOf([&] { Medium::readKeyframe(f, "nan", 0); });
+  EXPECT_NE(e.find("non-finite"), std::string::npos) << e;
+  EXPECT_NE(e.find("'nan'"), std::string::npos) << e;
+  e = errorOf([&] { Medium::readKeyframe(f, "negative", 0); });
+  EXPECT_NE(e.find("negative"), std::string::npos) << e;
+  e = errorOf([&] { Medium::readKeyframe(f, "empty", 0); });
+  EXPECT_NE(e.find("empty"), std::string::npos) << e;
+  e = errorOf([&] { Medium::readKeyframe(f, "velocity", 0); });
+  EXPECT_NE(e.find("expected float"), std::string::npos) << e;
+  EXPECT_NE(e.find("grids.vdb"), std::string::npos) << e;
+}
+
+TEST(Medium, MeshRegionMatchesBox) {
+  // Unit cube as 12 triangles.
+  const Vec3 v[8] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+  const int f[6][4] = {{0, 1, 2, 3}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 2, 6, 5}};
+  std::vector<Vec3> tris;
+  for (auto& q : f) {
+    for (int k : {0, 1, 2}) tris.push_back(v[q[k]]);
+    for (int k : {0, 2, 3}) tris.push_back(v[q[k]]);
+  }
+  auto m = Medium::homogeneousMesh("cube", tris, 2.0f);
+  EXPECT_TRUE(m->inside({0.3f, 0.6f, 0.2f}));
+  EXPECT_FALSE(m->inside({1.3f, 0.6f, 0.2f}));
+  float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
+  const Ray r{{-1, 0.4f, 0.3f}, {1, 0, 0}};
+  ASSERT_EQ(m->regionIntervals(r, 100, t0, t1), 1);
+  EXPECT_NEAR(t0[0], 1.0f, 1e-5);
+  EXPECT_NEAR(t1[0], 2.0f, 1e-5);
+  const Ray inside{{0.5f, 0.4f, 0.3f}, {0, 0, 1}};
+  ASSERT_EQ(m->regionIntervals(inside, 100, t0, t1), 1);
+  EXPECT_NEAR(t0[0], 0.0f, 1e-6);
+  EXPECT_NEAR(t1[0], 0.7f, 1e-5);
+  TrackingRng rng(1);
+  EXPECT_NEAR(transmittance({m}, {-1, 0.4f, 0.3f}, {3, 0.4f, 0.3f}, 0, rng)[5], std::exp(-2.0f), 1e-5);
+}
+
+TEST(Medium, HenyeyGreensteinIsNormalisedAndSampledByItsPdf) {
+  for (float g : {0.0f, 0.5f, -0.7f}) {
+    double integral = 0;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) integral += 2 * kPi * henyeyGreenstein(-1 + 2 * (i + 0.5f) / n, g) * 2.0 / n;
+    EXPECT_NEAR(integral, 1.0, 2e-3) << g;
+    TrackingRng rng(7);
+    double mean_cos = 0;
+    const Vec3 d = normalize(Vec3(1, 2, 3));
+    for (int i = 0; i < 20000; ++i) {
+      float pdf;
+      const Vec3 w = sampleHenyeyGreenstein(d, g, rng.uniform(), rng.uniform(), &pdf);
+      EXPECT_NEAR(pdf, henyeyGreenstein(dot(d, w), g), 1e-3f * pdf + 1e-6f);
+      mean_cos += dot(d, w) / 20000.0;
+    }
+    EXPECT_NEAR(mean_cos, g, 0.02) << g;  // <cos> = g
+  }
+}
+
+TEST(Medium, RatioTrackingTransmittanceIsUnbiasedInAGrid) {
+  auto g = makeGrid(20, 4, 4, 0.1, {0, 0, 0}, [](const openvdb::Vec3d& p) { return float(5 * p.x()); });
+  auto m = Medium::heterogeneous("ramp", DensityQuantity::Extinction);
+  m->addKeyframe(kf(g, 0));
+  m->setSpectralExponent(1.3f, 550.0f);
+  const Vec3 a{0.05f, 0.2f, 0.2f}, b{1.95f, 0.2f, 0.2f};
+  // Along x the field is 5x exactly (linear) between the first and last voxel centres.
+  const double tau_ref = 2.5 * (1.95 * 1.95 - 0.05 * 0.05);
+  const Spectrum tau = opticalDepth({m}, a, b, 0);
+  EXPECT_NEAR(tau[17], tau_ref * m->extinctionShape()[17], 1e-3 * tau_ref);
+  TrackingRng rng(3);
+  Spectrum mean(0.0f);
+  const int n = 40000;
+  for (int i = 0; i < n; ++i) mean += transmittance({m}, a, b, 0, rng) / float(n);
+  for (int band : {0, 17, 40}) {
+    const double T = std::exp(-tau_ref * m->extinctionShape()[band]);
+    EXPECT_NEAR(mean[band], T, 0.02 * T + 1e-3) << band;
+  }
+}
+
+TEST(Medium, FreeFlightEscapesWithTransmittanceProbability) {
+  // Absorbing only, grey: Escaped with probability exp(-sigma d) and beta stays 1.
+  auto m = Medium::homogeneousBox("abs", Bounds3{{0, 0, 0}, {1, 1, 1}}, 1.5f);
+  TrackingRng rng(11);
+  int escaped = 0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    Spectrum beta(1.0f), L(0.0f);
+    const MediumEvent e = sampleFreeFlight({m}, Ray{{-1, 0.5f, 0.5f}, {1, 0, 0}}, 10.0f, 0, rng, beta, L);
+    if (e.kind == MediumEvent::Escaped) {
+      ++escaped;
+      EXPECT_FLOAT_EQ(beta[3], 1.0f);
+    }
+  }
+  EXPECT_NEAR(double(escaped) / n, std::exp(-1.5), 0.005);
+}
+
+TEST(Medium, EmptyAndExtremeDensitiesStayFinite) {
+  for (float sigma : {1e-6f, 1e4f}) {
+    auto m = Medium::homogeneousBox("x", Bounds3{{0, 0, 0}, {1, 1, 1}}, sigma);
+    m->setAlbedo(Spectrum(0.5f));
+    TrackingRng rng(5);
+    for (int i = 0; i < 1000; ++i) {
+      Spectrum beta(1.0f), L(0.0f);
+      sampleFreeFlight({m}, Ray{{0.5f, 0.5f, 0.5f}, normalize(Vec3(1, 1, 0.3f))}, 10.0f, 0, rng, beta, L);
+      EXPECT_TRUE(beta.isFinite());
+      EXPECT_TRUE(transmittance({m}, {0.1f, 0.1f, 0.1f}, {0.9f, 0.8f, 0.7f}, 0, rng).isFinite());
+    }
+  }
+}
