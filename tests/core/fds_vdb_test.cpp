@@ -1,0 +1,120 @@
+// FDS → OpenVDB keyframes: the voxels carry the FDS node values, the grid transform places them,
+// trilinear VDB sampling reproduces the FDS field.
+#include "core/fds_vdb.h"
+
+#include <gtest/gtest.h>
+
+#include <openvdb/io/File.h>
+#include <openvdb/tools/Interpolation.h>
+
+#include <random>
+
+#include "core/error.h"
+#include "tests/core/fds_test_case.h"
+
+using namespace smokevis;
+using namespace smokevis::fds;
+using namespace smokevis::fds_test;
+
+namespace {
+const std::string kSmv = SMOKEVIS_DATA_DIR "/fds/corridor/corridor.smv";
+
+float sampleWorld(const openvdb::FloatGrid& g, const Vec3d& w) {
+  const openvdb::Vec3d ijk = g.transform().worldToIndex(openvdb::Vec3d(w.x, w.y, w.z));
+  return openvdb::tools::BoxSampler::sample(g.tree(), ijk);
+}
+}  // namespace
+
+TEST(FdsVdb, CorridorNodesBecomeVoxels) {
+  const FdsCase fc(kSmv);
+  const ExtinctionField f = fc.extinction(Source::Plot3d, 4);  // 60.01 s
+  const auto grid = extinctionToVdb(f, Placement{}, {}, kSmv);
+  EXPECT_EQ(grid->getName(), "extinction");
+  EXPECT_DOUBLE_EQ(grid->metaValue<double>("time"), 60.01);
+  EXPECT_EQ(grid->background(), 0.0f);
+  EXPECT_NEAR(grid->voxelSize()[0], 0.2, 1e-12);
+  const MeshField& m = f.meshes[0];
+  size_t positive = 0;
+  auto acc = grid->getConstAccessor();
+  for (int k = 0; k < m.nz(); ++k)
+    for (int j = 0; j < m.ny(); ++j)
+      for (int i = 0; i < m.nx(); ++i) {
+        const float v = m.at(i, j, k);
+        positive += v > 0;
+        ASSERT_FLOAT_EQ(acc.getValue(openvdb::Coord(i, j, k)), v) << i << "," << j << "," << k;
+        const auto w = grid->indexToWorld(openvdb::Coord(i, j, k));
+        ASSERT_NEAR(w.x(), m.x()[size_t(i)], 1e-9);
+        ASSERT_NEAR(w.z(), m.z()[size_t(k)], 1e-9);
+      }
+  EXPECT_EQ(size_t(grid->activeVoxelCount()), positive);
+  // BoxSampler at the devices == the FDS trilinear field.
+  for (const Vec3d p : {Vec3d(2.1, 1.1, 1.9), Vec3d(6.1, 1.1, 1.9), Vec3d(9.5, 1.1, 1.9), Vec3d(0.03, 1.97, 2.39)})
+    EXPECT_NEAR(sampleWorld(*grid, p), f.extinctionAt(p), 1e-5 * f.extinctionAt(p));
+}
+
+TEST(FdsVdb, PlacementTransformsTheGrid) {
+  const FdsCase fc(kSmv);
+  const ExtinctionField f = fc.extinction(Source::Plot3d, 2);
+  const Placement pl = Placement::parse("z_up_to_y_up; rotate_y:30; translate:100000,2,-50");
+  const auto grid = extinctionToVdb(f, pl);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (int n = 0; n < 300; ++n) {
+    const Vec3d p(10 * u(rng), 2 * u(rng), 2.4 * u(rng));
+    EXPECT_NEAR(sampleWorld(*grid, pl.apply(p)), f.extinctionAt(p), 2e-3 + 2e-3 * f.extinctionAt(p));
+  }
+  // z_up_to_y_up maps FDS z (up) to scene y.
+  const Vec3d up = Placement::parse("z_up_to_y_up").apply(Vec3d(1, 2, 3));
+  EXPECT_EQ(up.x, 1.0);
+  EXPECT_EQ(up.y, 3.0);
+  EXPECT_EQ(up.z, -2.0);
+  auto err = [](const std::string& s) {
+    try {
+      Placement::parse(s);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(err("matrix:2,0,0,0, 0,1,0,0, 0,0,1,0").find("rigid"), std::string::npos);
+  EXPECT_NE(err("matrix:-1,0,0,0, 0,1,0,0, 0,0,1,0").find("reflection"), std::string::npos);
+  EXPECT_NE(err("scale:2").find("unknown placement step"), std::string::npos);
+  EXPECT_NE(err("translate:1,2").find("3 numbers"), std::string::npos);
+}
+
+// Two meshes of different resolution: one lattice at the finer spacing, sampled from the FDS
+// field; the linear field is reproduced everywhere, across the seam.
+TEST(FdsVdb, TwoMeshCaseWrittenAndReadBack) {
+  const fs::path dir = tempDir("vdb");
+  const FdsCase fc(writeTwoMeshCase(dir / "case"));
+  const auto written = writeVdbKeyframes(fc, Source::Plot3d, Placement::parse("translate:0,0,1"), (dir / "out").string());
+  ASSERT_EQ(written.size(), 1u);
+  EXPECT_DOUBLE_EQ(written[0].time, 5.0);
+  EXPECT_EQ(written[0].active_voxels, size_t(21 * 9 * 7));  // 2 m / 0.1 m + 1 nodes, ...
+  std::ifstream jf(dir / "out" / "keyframes.json");
+  const auto j = nlohmann::json::parse(jf);
+  EXPECT_EQ(j["format"], "smokevis-keyframes/1");
+  EXPECT_EQ(j["grid"], "extinction");
+  EXPECT_EQ(j["keyframes"][0]["time"], 5.0);
+  EXPECT_EQ(j["keyframes"][0]["file"], written[0].file);
+  EXPECT_EQ(j["transform"][11], 1.0);
+  openvdb::io::File file((dir / "out" / written[0].file).string());
+  file.open();
+  auto base = file.readGrid("extinction");
+  file.close();
+  auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
+  ASSERT_TRUE(grid);
+  EXPECT_NEAR(grid->voxelSize()[0], 0.1, 1e-12);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(0.0, 2.0), uy(0.0, 0.8), uz(0.0, 0.6);
+  for (int n = 0; n < 500; ++n) {
+    const Vec3d p(ux(rng), uy(rng), uz(rng));
+    EXPECT_NEAR(sampleWorld(*grid, Vec3d(p.x, p.y, p.z + 1.0)), linearK(p.x, p.y, p.z), 1e-4);
+  }
+  // In-memory keyframes, as core/media.h takes them.
+  const auto kfs = fdsKeyframes(fc, Source::Smoke3d, Placement{});
+  ASSERT_EQ(kfs.size(), 2u);
+  EXPECT_FLOAT_EQ(kfs[1].time, 5.0f);
+  EXPECT_EQ(kfs[0].grid->activeVoxelCount(), 0);  // frame 0 is clear air
+  fs::remove_all(dir);
+}
