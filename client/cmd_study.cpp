@@ -1,0 +1,69 @@
+// `smokevis study STUDY.json --out DIR [--method M] [--threads N]`: runs a study in-process (the
+// embedded default) through study/, the same library the daemon uses. With --server, the
+// `study submit` subcommand (client/cmd_remote.cpp) sends it to a daemon instead.
+#include <iostream>
+
+#include <spdlog/spdlog.h>
+
+#include "cache/render_methods.h"
+#include "client/commands.h"
+#include "client/progress_bar.h"
+#include "core/geometry.h"
+#include "core/scene_loader.h"
+#include "study/study.h"
+#include "study/study_runner.h"
+
+namespace smokevis::client {
+namespace {
+
+struct StudyArgs {
+  std::string study, out, method;
+  int threads = 0;
+  bool quiet = false;
+} args;
+
+void runInProcess() {
+  if (args.study.empty()) throw UsageError("study: give STUDY.json (or use `study submit` with --server)");
+  if (args.out.empty()) throw UsageError("study: --out DIR is required");
+  const Study study = loadStudy(args.study);
+  if (study.scene.path.empty())
+    throw InputError(args.study, "/scene", "names a held scene id '" + study.scene.id +
+                                               "'; only a daemon holds scenes: use --server HOST:PORT study submit");
+  const std::string method = args.method.empty() ? study.method : args.method;
+  checkMethod(method, args.study);
+  spdlog::set_level(args.quiet ? spdlog::level::warn : spdlog::level::info);
+  const Scene scene = loadScene(study.scene.path);
+  const RayTracer tracer(scene);
+  auto cache = makeCacheState();
+  ProgressBar bar("study " + study.name);
+  StudyRunOptions opt;
+  opt.out_dir = args.out;
+  opt.method = method;
+  opt.threads = args.threads;
+  opt.progress = [&](const StudyProgress& p) {
+    if (!args.quiet)
+      bar.update(p.fraction, "frame " + std::to_string(p.frames_done) + "/" + std::to_string(p.frames_total),
+                 p.eta_seconds);
+    return true;
+  };
+  const StudyRunResult r = runStudy(study, scene, tracer, cache.get(), opt);
+  if (!args.quiet) bar.finish();
+  std::cout << "wrote " << r.frames.size() << " frame(s) and study_stats.json to " << args.out << "\n";
+}
+
+const CommandRegistration reg(300, [](CLI::App& app) {
+  auto* cmd = app.add_subcommand("study", "Run a study (camera path over simulation time) in-process");
+  cmd->add_option("STUDY", args.study, "study JSON (smokevis-study/1, docs/study-format.md)");
+  cmd->add_option("--out", args.out, "output directory for frames and study_stats.json");
+  cmd->add_option("--method", args.method, "override the study's method (pt, aric, ...)");
+  cmd->add_option("--threads", args.threads, "worker threads (0 = all cores)");
+  cmd->add_flag("--quiet", args.quiet, "no progress bar");
+  cmd->fallthrough();
+  cmd->callback([cmd] {
+    if (!cmd->get_subcommands().empty()) return;  // `study submit` (remote) ran instead
+    runInProcess();
+  });
+});
+
+}  // namespace
+}  // namespace smokevis::client
