@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "cache/snapshot.h"
 #include "core/error.h"
 #include "core/sampler.h"
 
@@ -109,6 +110,23 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
   }
   if (samples < 1) throw InputError("", "samples", "need at least 1 sample per sensor");
   return irradiancePathTraced(scene, tracer, sensors, samples, settings, stats);
+}
+
+// Snapshot hooks for the placeholder state (no records yet); the caches replace these.
+nlohmann::json cacheStateStats(const CacheState&) {
+  return {{"records", 0}, {"records_by_kind", nlohmann::json::object()}, {"memory_bytes", 0}, {"hits", 0},
+          {"misses", 0}};
+}
+CacheSnapshot serializeCacheState(const CacheState&) {
+  CacheSnapshot s;
+  s.meta["payload_version"] = 0;
+  return s;
+}
+std::shared_ptr<CacheState> deserializeCacheState(const CacheSnapshot& s, const std::string& file) {
+  if (s.meta.value("payload_version", -1) != 0)
+    throw InputError(file, "meta/payload_version", "snapshot written by a different cache version");
+  if (!s.sections.empty()) throw InputError(file, "sections", "unknown record section '" + s.sections[0].kind + "'");
+  return makeCacheState();
 }
 
 }  // namespace smokevis

@@ -59,4 +59,16 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
 
 std::vector<std::string> availableMethods();
 
+// --- daemon hooks: statistics and snapshots of a CacheState ---------------------------------------
+// The daemon calls these with no render running on `state` (it holds the scene's lock).
+struct CacheSnapshot;  // cache/snapshot.h: versioned, checksummed container of record sections
+// {"records": N, "records_by_kind": {"aric.surface": n, ...}, "memory_bytes": B, "hits": h,
+//  "misses": m, ...anything else the caches want to report}
+nlohmann::json cacheStateStats(const CacheState& state);
+// The records as sections (one per record kind); meta["payload_version"] versions their encoding.
+CacheSnapshot serializeCacheState(const CacheState& state);
+// A new CacheState from a snapshot; throws InputError (naming the section) on anything it cannot
+// decode, so the caller swaps it in only when it is complete.
+std::shared_ptr<CacheState> deserializeCacheState(const CacheSnapshot& snapshot, const std::string& file);
+
 }  // namespace smokevis
