@@ -1,0 +1,191 @@
+// smokevisd: the daemon. Holds scenes and their caches, runs studies from a durable queue, serves
+// smokevis.v1 over gRPC (docs/api.md, docs/operations.md).
+//
+//   smokevisd --listen 127.0.0.1:50051 --data-dir DIR [--config FILE] [--max-concurrent-jobs N]
+//             [--tls-cert PEM --tls-key PEM] [--token-file F | env SMOKEVIS_TOKEN] [--scene-root DIR]
+//
+// Binds loopback by default; any other address needs TLS and a token. SIGTERM/SIGINT drain: no
+// new job starts, running jobs get drain_seconds, then are checkpointed (they resume on restart).
+#include <signal.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "core/error.h"
+#include "server/config.h"
+#include "server/job_manager.h"
+#include "server/journal.h"
+#include "server/scene_registry.h"
+#include "server/services.h"
+#include "server/util.h"
+#include "study/study_runner.h"
+
+namespace fs = std::filesystem;
+using namespace smokevis::server;
+
+namespace {
+
+std::string readFile(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw smokevis::InputError(path, what, "cannot read the file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string trim(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+void setupLogging(const std::string& level) {
+  auto sink = std::make_shared<spdlog::sinks::stderr_color_sink_mt>();
+  for (const char* name : {"smokevisd", "jobs", "scenes", "cache", "study"}) {
+    auto l = std::make_shared<spdlog::logger>(name, sink);
+    spdlog::register_logger(l);
+  }
+  spdlog::set_default_logger(spdlog::get("smokevisd"));
+  spdlog::set_level(spdlog::level::from_str(level));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [%n] %v");
+}
+
+int run(int argc, char** argv) {
+  ServerConfig cfg;
+  std::string config_file, token_file;
+  std::string listen_opt, data_opt, cert_opt, key_opt, root_opt, level_opt;
+  int jobs_opt = 0;
+  CLI::App app{"smokevisd — the smokevis daemon (gRPC service, job queue, caches)"};
+  app.add_option("--listen", listen_opt, "address to bind (default 127.0.0.1:50051; port 0 = any free port)");
+  app.add_option("--data-dir", data_opt, "journal, results, scenes and snapshots (required)");
+  app.add_option("--config", config_file, "JSON config file (docs/operations.md)");
+  app.add_option("--max-concurrent-jobs", jobs_opt, "jobs running at once (default 1)");
+  app.add_option("--tls-cert", cert_opt, "PEM server certificate (required with --tls-key for non-loopback)");
+  app.add_option("--tls-key", key_opt, "PEM private key");
+  app.add_option("--token-file", token_file, "file holding the bearer token clients must send (or env SMOKEVIS_TOKEN)");
+  app.add_option("--scene-root", root_opt, "directory inside which LoadScenePath / keyframe server paths resolve");
+  app.add_option("--log-level", level_opt, "trace, debug, info, warn, error");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  if (!config_file.empty()) loadConfigFile(config_file, cfg);
+  if (!listen_opt.empty()) cfg.listen = listen_opt;
+  if (!data_opt.empty()) cfg.data_dir = data_opt;
+  if (jobs_opt > 0) cfg.max_concurrent_jobs = jobs_opt;
+  if (!cert_opt.empty()) cfg.tls_cert = cert_opt;
+  if (!key_opt.empty()) cfg.tls_key = key_opt;
+  if (!root_opt.empty()) cfg.scene_root = root_opt;
+  if (!level_opt.empty()) cfg.log_level = level_opt;
+  if (!token_file.empty()) cfg.token = trim(readFile(token_file, "--token-file"));
+  else if (const char* t = std::getenv("SMOKEVIS_TOKEN"); t && *t && cfg.token.empty()) cfg.token = trim(t);
+  if (cfg.data_dir.empty()) {
+    std::cerr << "smokevisd: --data-dir DIR is required\n";
+    return 2;
+  }
+  setupLogging(cfg.log_level);
+  auto log = spdlog::get("smokevisd");
+
+  const bool tls = !cfg.tls_cert.empty() || !cfg.tls_key.empty();
+  if (tls && (cfg.tls_cert.empty() || cfg.tls_key.empty())) {
+    std::cerr << "smokevisd: --tls-cert and --tls-key go together\n";
+    return 2;
+  }
+  if (!isLoopbackAddress(cfg.listen) && (!tls || cfg.token.empty())) {
+    std::cerr << "smokevisd: refusing to bind " << cfg.listen
+              << " without TLS and a token: give --tls-cert, --tls-key and --token-file (or SMOKEVIS_TOKEN), "
+                 "or bind 127.0.0.1 and use an SSH tunnel\n";
+    return 2;
+  }
+
+  // Signals go to one thread (sigwait), blocked everywhere else (set before any thread starts).
+  sigset_t sigs;
+  sigemptyset(&sigs);
+  sigaddset(&sigs, SIGTERM);
+  sigaddset(&sigs, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  fs::create_directories(cfg.data_dir);
+  for (const char* d : {"jobs", "scenes", "snapshots", "staging"}) fs::create_directories(fs::path(cfg.data_dir) / d);
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(fs::path(cfg.data_dir) / "staging")) fs::remove_all(e.path(), ec);
+
+  Journal journal((fs::path(cfg.data_dir) / "journal.sqlite").string());
+  SceneRegistry scenes(journal, cfg);
+  scenes.restore();
+  JobManager jobs(journal, scenes, cfg);
+  Daemon daemon{cfg, journal, scenes, jobs};
+  SceneServiceImpl scene_service(daemon);
+  JobServiceImpl job_service(daemon);
+  CacheServiceImpl cache_service(daemon);
+
+  grpc::EnableDefaultHealthCheckService(true);
+#ifdef SMOKEVIS_HAVE_GRPC_REFLECTION
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+#endif
+  grpc::ServerBuilder builder;
+  std::shared_ptr<grpc::ServerCredentials> creds;
+  if (tls) {
+    grpc::SslServerCredentialsOptions opts;
+    opts.pem_key_cert_pairs.push_back({readFile(cfg.tls_key, "--tls-key"), readFile(cfg.tls_cert, "--tls-cert")});
+    creds = grpc::SslServerCredentials(opts);
+  } else {
+    creds = grpc::InsecureServerCredentials();
+  }
+  int port = 0;
+  builder.AddListeningPort(cfg.listen, creds, &port);
+  builder.SetMaxReceiveMessageSize(cfg.limits.max_message_bytes);
+  builder.SetMaxSendMessageSize(cfg.limits.max_message_bytes);
+  builder.RegisterService(&scene_service);
+  builder.RegisterService(&job_service);
+  builder.RegisterService(&cache_service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || (port == 0 && cfg.listen.rfind("unix:", 0) != 0)) {
+    log->critical("cannot listen on {}", cfg.listen);
+    return 1;
+  }
+  std::string bound = cfg.listen;
+  if (bound.rfind("unix:", 0) != 0) bound = bound.substr(0, bound.rfind(':')) + ":" + std::to_string(port);
+  auto* health = server->GetHealthCheckService();
+  health->SetServingStatus(true);
+  jobs.start();
+  smokevis::writeTextAtomically((fs::path(cfg.data_dir) / "listen_address").string(), bound + "\n");
+  log->info("smokevisd listening on {} ({}{}), data in {}, {} concurrent job(s), {} scene(s) held", bound,
+            tls ? "TLS" : "plaintext, loopback only", cfg.token.empty() ? "" : ", bearer token required",
+            cfg.data_dir, cfg.max_concurrent_jobs, scenes.size());
+
+  int sig = 0;
+  sigwait(&sigs, &sig);
+  log->info("received {}; draining (up to {:.0f} s), then checkpointing unfinished jobs", strsignal(sig),
+            cfg.drain_seconds);
+  health->SetServingStatus(false);
+  jobs.shutdown(cfg.drain_seconds);
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  fs::remove(fs::path(cfg.data_dir) / "listen_address", ec);
+  log->info("smokevisd stopped");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const smokevis::InputError& e) {
+    std::cerr << "smokevisd: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "smokevisd: fatal: " << e.what() << "\n";
+    return 1;
+  }
+}
