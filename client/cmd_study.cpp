@@ -8,12 +8,16 @@
 #include "cache/render_methods.h"
 #include "client/commands.h"
 #include "client/progress_bar.h"
+#include "core/error.h"
 #include "core/geometry.h"
 #include "core/scene_loader.h"
 #include "study/study.h"
 #include "study/study_runner.h"
 
 namespace smokevis::client {
+void runStudyRemote(const std::string& study_path, const std::string& out, const std::string& method);  // cmd_remote.cpp
+bool remoteRequested();
+
 namespace {
 
 struct StudyArgs {
@@ -61,6 +65,11 @@ const CommandRegistration reg(300, [](CLI::App& app) {
   cmd->fallthrough();
   cmd->callback([cmd] {
     if (!cmd->get_subcommands().empty()) return;  // `study submit` (remote) ran instead
+    if (remoteRequested()) {  // --server given: the same study on the daemon, waiting for its results
+      if (args.study.empty() || args.out.empty()) throw UsageError("study: give STUDY.json and --out DIR");
+      runStudyRemote(args.study, args.out, args.method);
+      return;
+    }
     runInProcess();
   });
 });
