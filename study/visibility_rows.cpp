@@ -8,6 +8,7 @@
 #include <variant>
 
 #include "core/error.h"
+#include "study/visibility_classic.h"
 
 namespace smokevis {
 
@@ -181,6 +182,31 @@ double renderedVisibilityDistance(double contrast, double threshold, double dist
   if (c <= 0) return 0.0;
   const double s = distance_m + std::log(c / threshold) / k_mean;
   return std::clamp(s, 0.0, v_max);
+}
+
+VisibilityRow visibilityRowFromClassic(const ClassicRow& c) {
+  VisibilityRow r;
+  r.time_s = c.time_s;
+  r.route = c.route;
+  r.point = c.point;
+  r.position = c.position;
+  r.sign = c.sign;
+  r.sign_type = c.sign_type;
+  r.distance_m = c.distance_m;
+  r.has_classic = true;
+  r.k_mean = c.k_mean;
+  r.c_factor = c.c_factor;
+  r.visibility_m = c.visibility_m;
+  r.obstructed = c.obstructed;
+  r.classic_visible = c.classic_visible;
+  return r;
+}
+
+std::vector<VisibilityRow> visibilityRowsFromClassic(const std::vector<ClassicRow>& rows) {
+  std::vector<VisibilityRow> out;
+  out.reserve(rows.size());
+  for (const ClassicRow& c : rows) out.push_back(visibilityRowFromClassic(c));
+  return out;
 }
 
 const std::vector<std::string>& csvColumns() {

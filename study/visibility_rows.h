@@ -62,6 +62,12 @@ struct VisibilityRow {
 double renderedVisibilityDistance(double contrast, double threshold, double distance_m, double k_mean,
                                   double v_max = 30.0);
 
+struct ClassicRow;  // study/visibility_classic.h
+// A row with the classic columns of `c` (the rendered ones empty; fill them with
+// fillRenderedColumns, study/sign_view.h).
+VisibilityRow visibilityRowFromClassic(const ClassicRow& c);
+std::vector<VisibilityRow> visibilityRowsFromClassic(const std::vector<ClassicRow>& rows);
+
 struct RowsFile {
   nlohmann::json study = nlohmann::json::object();  // metadata: name, scene, method, parameters...
   std::vector<VisibilityRow> rows;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "study/visibility_classic.h"
 
 namespace smokevis {
 namespace {
@@ -45,6 +46,30 @@ TEST(VisibilityRows, JinEquivalentDistance) {
   EXPECT_EQ(renderedVisibilityDistance(0.1, 0.05, 3.0, 0.0), 30.0);                           // clear air
   EXPECT_EQ(renderedVisibilityDistance(0.01, 0.05, 3.0, 0.0), 0.0);
   EXPECT_EQ(renderedVisibilityDistance(0.0, 0.05, 3.0, 0.2), 0.0);
+}
+
+TEST(VisibilityRows, FromClassicRow) {
+  ClassicRow c;
+  c.time_s = 12;
+  c.route = "r";
+  c.point = 4;
+  c.position = {1, 2, 3};
+  c.sign = "EXIT-1";
+  c.sign_type = "reflecting";
+  c.distance_m = 6;
+  c.k_mean = 0.6;
+  c.c_factor = 3;
+  c.visibility_m = 5;
+  c.obstructed = false;
+  c.classic_visible = false;
+  const VisibilityRow r = visibilityRowFromClassic(c);
+  EXPECT_TRUE(r.has_classic);
+  EXPECT_FALSE(r.has_rendered);
+  EXPECT_EQ(r.point, 4);
+  EXPECT_EQ(r.sign_type, "reflecting");
+  EXPECT_DOUBLE_EQ(r.visibility_m, 5);
+  EXPECT_FALSE(r.visible(false));
+  EXPECT_EQ(visibilityRowsFromClassic({c, c}).size(), 2u);
 }
 
 TEST(VisibilityRows, CsvRoundTrip) {

@@ -1,0 +1,165 @@
+#include "study/sign_view.h"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+
+#include "core/error.h"
+#include "core/film.h"
+#include "core/geometry.h"
+#include "core/integrator.h"
+#if __has_include("core/sampler.h")
+#include "core/sampler.h"
+#define SMOKEVIS_HAVE_SAMPLER 1
+#endif
+
+namespace smokevis {
+
+void applyOcclusion(SignMasks& masks, const Camera& camera, const RayTracer& tracer, const SignSurface& sign) {
+  const TriangleMesh& mesh = tracer.scene().mesh;
+  for (int y = 0; y < masks.height; ++y)
+    for (int x = 0; x < masks.width; ++x) {
+      uint8_t& l = masks.label[size_t(y) * masks.width + x];
+      if (l == uint8_t(MaskLabel::None)) continue;
+      const Ray ray = camera.generateRay(float(x) + 0.5f, float(y) + 0.5f);
+      SurfaceHit hit;
+      const bool hits_sign = tracer.intersect(ray, &hit) && mesh.object[hit.tri] == sign.object_index;
+      if (l == uint8_t(MaskLabel::Sign) && !hits_sign) {
+        l = uint8_t(MaskLabel::None);
+        --masks.sign_pixels;
+        ++masks.occluded_sign_pixels;
+      } else if (l == uint8_t(MaskLabel::Surround) && hits_sign) {
+        l = uint8_t(MaskLabel::None);
+        --masks.surround_pixels;
+      }
+    }
+}
+
+RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint64_t seed) {
+#ifdef SMOKEVIS_HAVE_SAMPLER
+  auto pt = std::make_shared<PathTracer>(scene, tracer);
+  return [pt, seed](const Ray& ray, int x, int y, int sample) {
+    Sampler sampler(hashCombine(seed, 0x7e11u));
+    sampler.startStream(Sampler::pixelStream(x, y), uint32_t(sample), 2);
+    uint64_t rays = 0;
+    return pt->Li(ray, sampler, &rays);
+  };
+#else
+  (void)scene;
+  (void)tracer;
+  (void)seed;
+  return {};
+#endif
+}
+
+VeilingEstimate estimateVeiling(const Scene& scene, const RayTracer& tracer, const Camera& camera, const Image& image,
+                                const SignMasks& masks, float time, int samples, const RadianceFn& radiance,
+                                uint64_t seed) {
+  VeilingEstimate v;
+  if (!radiance || samples <= 0 || !masks.in_front) return v;
+  double veil[3] = {0, 0, 0}, surf[3] = {0, 0, 0}, att_sign = 0;
+  int n[3] = {0, 0, 0};
+  for (int y = 0; y < masks.height; ++y)
+    for (int x = 0; x < masks.width; ++x) {
+      const int l = masks.label[size_t(y) * masks.width + x];
+      if (l == 0) continue;
+      const Ray ray = camera.generateRay(float(x) + 0.5f, float(y) + 0.5f);
+      SurfaceHit hit;
+      Spectrum tau_ls(0.0f), ls(0.0f);
+      if (tracer.intersect(ray, &hit)) {
+        const Vec3 n_eye = dot(hit.ng, ray.d) < 0 ? hit.ng : -hit.ng;
+        const Ray probe{offsetRayOrigin(hit.p, n_eye), ray.d, kInfinity};
+        TrackingRng rng(seed * 0x9e3779b97f4a7c15ull + ((uint64_t(uint32_t(y)) << 32) | uint32_t(x)), 0x5eedu);
+        for (int s = 0; s < samples; ++s) {
+          const Spectrum L = radiance(probe, x, y, s);
+          const Spectrum tau = scene.media.empty() ? Spectrum(1.0f) : transmittance(scene.media, ray.o, hit.p, time, rng);
+          if (!L.isFinite() || !tau.isFinite()) continue;
+          ls += L;
+          tau_ls += tau * L;
+        }
+        ls /= float(samples);
+        tau_ls /= float(samples);
+      }
+      const double pixel = photometric(image.at(x, y));
+      if (!std::isfinite(pixel)) continue;
+      veil[l] += pixel - photometric(tau_ls);
+      surf[l] += photometric(ls);
+      if (l == 1) att_sign += photometric(tau_ls);
+      ++n[l];
+    }
+  if (n[1] == 0 || n[2] == 0) return v;
+  v.computed = true;
+  v.veil_sign = veil[1] / n[1];
+  v.veil_bg = veil[2] / n[2];
+  v.surface_sign = surf[1] / n[1];
+  v.surface_bg = surf[2] / n[2];
+  v.transmittance = surf[1] > 0 ? att_sign / surf[1] : 1.0;
+  v.intrinsic_contrast = weberContrast(v.surface_sign, v.surface_bg);
+  return v;
+}
+
+SignView renderSignView(const Scene& scene, const RayTracer& tracer, const SignSurface& sign, const Vec3& eye,
+                        const SignViewParams& p, CacheState* cache) {
+  SignView view;
+  view.camera = observerCamera(eye, sign, p.width, p.height, p.up, p.sign_fill);
+  view.masks = signMasks(view.camera, sign, p.masks);
+  if (p.occlusion && view.masks.in_front) applyOcclusion(view.masks, view.camera, tracer, sign);
+  MethodResult r = renderWithMethod(p.method, scene, tracer, view.camera, p.settings, p.cache, cache);
+  view.image = std::move(r.image);
+  view.stats = std::move(r.stats);
+  view.luminance = luminanceMap(view.image);
+  view.contrast = renderedContrast(view.luminance, view.masks, p.contrast);
+  if (p.veiling && view.contrast.valid) {
+    const RadianceFn li = pathTracedRadiance(scene, tracer, p.settings.seed);
+    view.veiling = estimateVeiling(scene, tracer, view.camera, view.image, view.masks, p.settings.time,
+                                   p.veiling_samples, li, p.settings.seed);
+  }
+  return view;
+}
+
+void fillRenderedColumns(VisibilityRow& row, const SignView& view, double v_max) {
+  const RenderedContrast& c = view.contrast;
+  row.has_rendered = true;
+  row.rendered_valid = c.valid;
+  row.l_sign = c.l_sign;
+  row.l_bg = c.l_bg;
+  row.contrast = c.contrast;
+  row.contrast_stderr = c.contrast_stderr;
+  row.threshold = c.threshold;
+  row.rendered_visible = c.visible;
+  row.reason = c.reason;
+  row.has_veiling = view.veiling.computed;
+  row.veil_sign = view.veiling.veil_sign;
+  row.veil_bg = view.veiling.veil_bg;
+  row.transmittance = view.veiling.computed ? view.veiling.transmittance : 1.0;
+  row.rendered_visibility_m =
+      c.valid ? renderedVisibilityDistance(c.contrast, c.threshold, row.distance_m, row.k_mean, v_max) : 0.0;
+}
+
+FrameFiles writeSignViewFrames(const SignView& view, const std::string& dir, const std::string& stem,
+                               const FalseColourParams& false_colour, bool exr) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(dir) / "frames", ec);
+  if (ec) throw InputError(dir, "frames", "cannot create the frames folder: " + ec.message());
+  FrameFiles f;
+  f.false_colour = "frames/" + stem + "_fc.png";
+  f.preview = "frames/" + stem + "_preview.png";
+  const FalseColourImage fc =
+      falseColour(view.luminance, view.image.width, view.image.height, false_colour, &view.masks);
+  writeFalseColourPng(fc, (fs::path(dir) / f.false_colour).string());
+  writePng(view.image, (fs::path(dir) / f.preview).string(), std::numeric_limits<float>::quiet_NaN());
+  if (exr) {
+    f.exr = "frames/" + stem + ".exr";
+    writeSpectralExr(view.image, (fs::path(dir) / f.exr).string());
+  }
+  return f;
+}
+
+void setFrameColumns(VisibilityRow& row, const FrameFiles& files) {
+  row.frame_false_colour = files.false_colour;
+  row.frame_preview = files.preview;
+  row.frame_exr = files.exr;
+}
+
+}  // namespace smokevis
