@@ -1,0 +1,36 @@
+#include "cache/temporal_volume_record.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace smokevis {
+
+namespace {
+Spectrum mix(const Spectrum& a, float ca, const Spectrum& b, float cb, const Spectrum& c, float cc) {
+  Spectrum r;
+  for (int i = 0; i < kSpectrumBands; ++i) r[i] = ca * a[i] + cb * b[i] + cc * c[i];
+  return r;
+}
+}  // namespace
+
+VolumeRecord TemporalTraits<VolumeRecord>::combine(const VolumeRecord& a, double ca_d, const VolumeRecord& b,
+                                                   double cb_d, const VolumeRecord& c, double cc_d) {
+  const float ca = float(ca_d), cb = float(cb_d), cc = float(cc_d);
+  VolumeRecord r = a;
+  r.phi = clampZero(mix(a.phi, ca, b.phi, cb, c.phi, cc));
+  for (int k = 0; k < kVolumeAxes; ++k) {
+    r.G1[k] = mix(a.G1[k], ca, b.G1[k], cb, c.G1[k], cc);
+    r.G2[k] = mix(a.G2[k], ca, b.G2[k], cb, c.G2[k], cc);
+    r.len[k] = std::max(kTemporalMinLength, ca * a.len[k] + cb * b.len[k] + cc * c.len[k]);
+  }
+  r.phi_stderr_rel = std::max({a.phi_stderr_rel, b.phi_stderr_rel, c.phi_stderr_rel});
+  return r;
+}
+
+double temporalFluenceError(const VolumeRecord& predicted, const VolumeRecord& direct) {
+  const double yp = photometric(predicted.phi), yd = photometric(direct.phi);
+  if (yd == 0 && yp == 0) return 0;
+  return std::fabs(yp - yd) / std::max(std::fabs(yd), 1e-30);
+}
+
+}  // namespace smokevis
