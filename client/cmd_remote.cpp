@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "client/commands.h"
-#include "client/progress_bar.h"
+#include "client/progress_line.h"
 #include "client/remote.h"
 #include "core/digest.h"
 #include "core/error.h"

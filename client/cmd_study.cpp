@@ -7,7 +7,7 @@
 
 #include "cache/render_methods.h"
 #include "client/commands.h"
-#include "client/progress_bar.h"
+#include "client/progress_line.h"
 #include "core/error.h"
 #include "core/geometry.h"
 #include "core/scene_loader.h"
@@ -39,7 +39,7 @@ void runInProcess() {
   const Scene scene = loadScene(study.scene.path);
   const RayTracer tracer(scene);
   auto cache = makeCacheState();
-  ProgressBar bar("study " + study.name);
+  ProgressLine bar("study " + study.name);
   StudyRunOptions opt;
   opt.out_dir = args.out;
   opt.method = method;

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "client/commands.h"
-#include "client/progress_bar.h"
+#include "client/progress_line.h"
 #include "core/digest.h"
 #include "core/error.h"
 #include "study/scene_assets.h"
@@ -145,7 +145,7 @@ v1::SceneInfo Remote::uploadScene(const std::string& scene_path, const std::stri
   b->set_file_count(uint32_t(files.size()));
   b->set_digest(digest);
   bool ok = writer->Write(m);
-  ProgressBar bar("upload " + scene_id);
+  ProgressLine bar("upload " + scene_id);
   uint64_t sent = 0;
   std::string buf(256 << 10, '\0');
   for (const auto& f : files) {
@@ -187,7 +187,7 @@ v1::JobStatus Remote::watch(const std::string& id, const std::string& out_dir, d
   req.set_job_id(id);
   req.set_frames(!out_dir.empty());
   auto reader = jobs().WatchJob(ctx.get(), req);
-  ProgressBar bar("job " + id);
+  ProgressLine bar("job " + id);
   v1::JobEvent ev;
   v1::JobStatus last;
   bool have_status = false;

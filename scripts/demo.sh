@@ -1,9 +1,30 @@
 #!/usr/bin/env bash
-# The main job on the bundled default scene: render the Cornell box, write EXR + PNG.
+# The main job: start smokevisd on a free loopback port with a data dir under out/, submit the
+# bundled Cornell-box study (scenes/cornell-box/study.json) through the client, wait for it while
+# the frames stream back, stop the daemon, and say where the results are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-out/cornell-box}
-mkdir -p "$OUT"
-build/bin/smokevis render scenes/cornell-box/scene.json --method pt --spp "${SPP:-64}" \
-  --out "$OUT/cornell-box.exr" --png "$OUT/cornell-box.png" --stats "$OUT/stats.json"
-echo "wrote $(pwd)/$OUT/cornell-box.exr, $(pwd)/$OUT/cornell-box.png and $(pwd)/$OUT/stats.json"
+DATA=${DATA:-out/smokevisd-data}
+mkdir -p "$OUT" "$DATA"
+BIN=build/bin
+
+"$BIN/smokevisd" --listen 127.0.0.1:0 --data-dir "$DATA" > "$DATA/smokevisd.log" 2>&1 &
+DAEMON=$!
+stop() { kill -TERM "$DAEMON" 2>/dev/null && wait "$DAEMON" 2>/dev/null || true; }
+trap stop EXIT
+rm -f "$DATA/listen_address.stale"
+for _ in $(seq 1 500); do  # the daemon writes its address once it serves
+  [ -s "$DATA/listen_address" ] && break
+  kill -0 "$DAEMON" 2>/dev/null || { cat "$DATA/smokevisd.log" >&2; exit 1; }
+  sleep 0.02
+done
+ADDR=$(cat "$DATA/listen_address")
+echo "smokevisd running on $ADDR (log: $DATA/smokevisd.log)"
+
+"$BIN/smokevis" --server "$ADDR" study submit scenes/cornell-box/study.json --wait --out "$OUT"
+
+stop
+trap - EXIT
+echo "results in $(pwd)/$OUT:"
+ls -1 "$OUT"

@@ -1,4 +1,4 @@
-#include "client/progress_bar.h"
+#include "client/progress_line.h"
 
 #include <unistd.h>
 
@@ -19,10 +19,10 @@ std::string formatDuration(double s) {
   return buf;
 }
 
-ProgressBar::ProgressBar(std::string label)
+ProgressLine::ProgressLine(std::string label)
     : label_(std::move(label)), tty_(::isatty(2)), start_(std::chrono::steady_clock::now()), last_(start_) {}
 
-void ProgressBar::update(double f, const std::string& detail, double eta) {
+void ProgressLine::update(double f, const std::string& detail, double eta) {
   f = std::clamp(f, 0.0, 1.0);
   const auto now = std::chrono::steady_clock::now();
   const double elapsed = std::chrono::duration<double>(now - start_).count();
@@ -46,7 +46,7 @@ void ProgressBar::update(double f, const std::string& detail, double eta) {
   std::fflush(stderr);
 }
 
-void ProgressBar::finish(const std::string& detail) {
+void ProgressLine::finish(const std::string& detail) {
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   if (tty_) std::fprintf(stderr, "\r\033[K");
   std::fprintf(stderr, "%s done in %s %s\n", label_.c_str(), formatDuration(elapsed).c_str(), detail.c_str());
