@@ -142,7 +142,7 @@ const CommandRegistration reg(310, [](CLI::App& app) {
   add->add_option("VDB", a.path, "the .vdb file to upload");
   add->add_option("--time", a.time, "simulation time of the keyframe (s)")->required();
   add->add_option("--medium", a.medium, "medium name (default: the scene's first)");
-  add->add_option("--grid", a.grid, "grid name in the file (default density)");
+  add->add_option("--grid", a.grid, "FloatGrid name in the file (default extinction, see core/media.h)");
   add->add_option("--server-path", a.server_path, "a .vdb path relative to the daemon's scene root instead");
   addRemoteFlags(add);
   add->callback([] {

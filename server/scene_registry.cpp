@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/scene_loader.h"
+#include "server/keyframes.h"
 #include "server/util.h"
 
 namespace smokevis::server {
@@ -44,7 +45,12 @@ std::shared_ptr<HeldScene> SceneRegistry::install(const std::string& id, const s
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // Validated: now it may replace what is held.
   if (journal) journal_.upsertScene({id, source, dir, scene_file, digest, h->loaded_at, bytes});
-  h->keyframes = journal_.keyframes(id);
+  if (!journal) {  // restart: re-add the keyframes journaled for this scene
+    for (const KeyframeRow& k : journal_.keyframes(id)) {
+      addKeyframeToScene(*h, k);
+      h->keyframes.push_back(k);
+    }
+  }
   std::shared_ptr<HeldScene> old;
   {
     std::lock_guard<std::mutex> lock(mutex_);

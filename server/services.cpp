@@ -371,7 +371,7 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
     KeyframeRow row;
     row.scene_id = begin.scene_id();
     row.medium = begin.medium();
-    row.grid = begin.grid().empty() ? "density" : begin.grid();
+    row.grid = begin.grid().empty() ? "extinction" : begin.grid();
     row.time = begin.time();
     std::string source_path;
     DirGuard staging;

@@ -116,8 +116,8 @@ TEST(Daemon, KillDashNineMidJobResumesWithoutLosingOrDuplicatingFrames) {
   TempDir t("kill");
   Daemon d(t.path / "data");
   d.start();
-  const int frames = 16;
-  const fs::path study = writeStudy(t.path / "s", frames, 40, 16, R"(, "outputs": {"png": false, "luminance": false})");
+  const int frames = 24;
+  const fs::path study = writeStudy(t.path / "s", frames, 48, 24, R"(, "outputs": {"png": false, "luminance": false})");
   const std::string id = submitNoWait(d, study);
   ASSERT_EQ(id.rfind("j-", 0), 0u) << id;
   const v1::JobStatus mid = pollJob(d.channel(), id, [](const v1::JobStatus& s) { return s.frames_done() >= 2; });
@@ -166,7 +166,7 @@ TEST(Daemon, CancelAndDeadlineKeepTheDaemonServing) {
   TempDir t("cancel");
   Daemon d(t.path / "data");
   d.start();
-  const fs::path longer = writeStudy(t.path / "long", 200, 40, 16, R"(, "outputs": {"png": false, "luminance": false})");
+  const fs::path longer = writeStudy(t.path / "long", 400, 40, 16, R"(, "outputs": {"png": false, "luminance": false})");
   const std::string id = submitNoWait(d, longer);
   pollJob(d.channel(), id, [](const v1::JobStatus& s) { return s.state() == v1::JOB_STATE_RUNNING; });
   {  // a watch with a short deadline ends with DEADLINE_EXCEEDED; the job goes on
@@ -187,7 +187,7 @@ TEST(Daemon, CancelAndDeadlineKeepTheDaemonServing) {
   ASSERT_EQ(r.rc, 0) << r.err;
   const v1::JobStatus s = pollJob(d.channel(), id, [](const v1::JobStatus&) { return false; });
   EXPECT_EQ(s.state(), v1::JOB_STATE_CANCELLED);
-  EXPECT_LT(s.frames_done(), 200u);
+  EXPECT_LT(s.frames_done(), 400u);
   r = runClient({"--server", d.address(), "job", "watch", id, "--out", (t.path / "w").string()});
   EXPECT_EQ(r.rc, 1);
   EXPECT_NE(r.err.find("cancelled"), std::string::npos) << r.err;
