@@ -8,6 +8,10 @@
 #include "core/film.h"
 #include "core/geometry.h"
 #include "core/integrator.h"
+// Media transport (core/media.cpp) lands with core/majorant_grid.h; before it, no scene has media.
+#if __has_include("core/majorant_grid.h")
+#define SMOKEVIS_HAVE_MEDIA 1
+#endif
 #if __has_include("core/sampler.h")
 #include "core/sampler.h"
 #define SMOKEVIS_HAVE_SAMPLER 1
@@ -52,6 +56,18 @@ RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint6
 #endif
 }
 
+namespace {
+Spectrum transmittanceTo(const Scene& scene, const Vec3& a, const Vec3& b, float time, TrackingRng& rng) {
+  if (scene.media.empty()) return Spectrum(1.0f);
+#ifdef SMOKEVIS_HAVE_MEDIA
+  return transmittance(scene.media, a, b, time, rng);
+#else
+  (void)a, (void)b, (void)time, (void)rng;
+  throw InputError(scene.file, "/media", "this build has no participating-media transport");
+#endif
+}
+}  // namespace
+
 VeilingEstimate estimateVeiling(const Scene& scene, const RayTracer& tracer, const Camera& camera, const Image& image,
                                 const SignMasks& masks, float time, int samples, const RadianceFn& radiance,
                                 uint64_t seed) {
@@ -72,7 +88,7 @@ VeilingEstimate estimateVeiling(const Scene& scene, const RayTracer& tracer, con
         TrackingRng rng(seed * 0x9e3779b97f4a7c15ull + ((uint64_t(uint32_t(y)) << 32) | uint32_t(x)), 0x5eedu);
         for (int s = 0; s < samples; ++s) {
           const Spectrum L = radiance(probe, x, y, s);
-          const Spectrum tau = scene.media.empty() ? Spectrum(1.0f) : transmittance(scene.media, ray.o, hit.p, time, rng);
+          const Spectrum tau = transmittanceTo(scene, ray.o, hit.p, time, rng);
           if (!L.isFinite() || !tau.isFinite()) continue;
           ls += L;
           tau_ls += tau * L;
