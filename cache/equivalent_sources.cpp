@@ -1,0 +1,138 @@
+#include "cache/equivalent_sources.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace smokevis {
+
+Spectrum pointLightIntensity(const Light& light, const Vec3& dir) {
+  double cd = light.intensity_cd;
+  if (light.ies) cd = light.ies->candelaAt(light.frame.toLocal(dir));
+  if (light.kind == LightKind::Spot && light.cos_outer > -1.0f) {
+    // Cone falloff: smoothstep between the outer and inner half-angle cosines, about the
+    // photometric axis -frame.z.
+    const float c = -dot(dir, light.frame.z);
+    const float lo = light.cos_outer, hi = std::max(light.cos_inner, light.cos_outer + 1e-6f);
+    float t = (c - lo) / (hi - lo);
+    t = std::min(std::max(t, 0.0f), 1.0f);
+    cd *= t * t * (3.0f - 2.0f * t);
+  }
+  return light.spectrum * float(cd);
+}
+
+Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
+  if (s.kind == EqKind::Directional) {
+    const float c = dot(n, s.pos);
+    return c > 0 ? s.I * c : Spectrum(0.0f);
+  }
+  const Vec3 d = s.pos - p;
+  const float r2 = lengthSquared(d);
+  if (!(r2 > 0)) return Spectrum(0.0f);
+  const float inv_r = 1.0f / std::sqrt(r2);
+  const Vec3 w = d * inv_r;
+  const float c = dot(n, w);
+  if (c <= 0) return Spectrum(0.0f);
+  switch (s.kind) {
+    case EqKind::Isotropic:
+      return s.I * (c / r2);
+    case EqKind::Emitter: {
+      const float ce = -dot(s.normal, w);
+      return ce > 0 ? s.I * (ce * c / r2) : Spectrum(0.0f);
+    }
+    case EqKind::PointLight:
+      return pointLightIntensity(scene_->lights[s.light], -w) * s.I * (c / r2);
+    default:
+      return Spectrum(0.0f);
+  }
+}
+
+Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n) const {
+  Spectrum e(0.0f);
+  for (const auto& s : src_) e += term(s, p, n);
+  return e;
+}
+
+bool EquivalentSources::visibleFrom(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
+  if (!tracer_) return true;
+  const Vec3 o = offsetRayOrigin(p, n);
+  if (s.kind == EqKind::Directional) {
+    Ray r{o, s.pos, kInfinity};
+    return !tracer_->occluded(r);
+  }
+  const Vec3 to = (s.kind == EqKind::PointLight) ? s.pos : offsetRayOrigin(s.pos, s.normal);
+  return tracer_->visible(o, to);
+}
+
+Spectrum EquivalentSources::evaluateVisible(const Vec3& p, const Vec3& n, const std::vector<uint8_t>* vis_mask,
+                                            uint64_t* rays) const {
+  Spectrum e(0.0f);
+  for (size_t i = 0; i < src_.size(); ++i) {
+    const auto& s = src_[i];
+    Spectrum t = term(s, p, n);
+    if (t.isBlack()) continue;
+    const bool test = s.direct() || !vis_mask || (*vis_mask)[i];
+    if (test) {
+      if (rays) ++*rays;
+      if (!visibleFrom(s, p, n)) continue;
+    }
+    e += t;
+  }
+  return e;
+}
+
+void EquivalentSources::derivatives(const Vec3& x, const Vec3& n, const Vec3& a, Spectrum* d1, Spectrum* d2,
+                                    Spectrum* r1, Spectrum* r2) const {
+  Spectrum t1(0.0f), t2(0.0f), q1(0.0f), q2(0.0f);
+  // Step for the finite differences of non-isotropic kinds: small next to the closest source.
+  float rmin = kInfinity;
+  for (const auto& s : src_)
+    if (s.kind != EqKind::Directional) rmin = std::min(rmin, distance(s.pos, x));
+  const float h = std::isfinite(rmin) ? 1e-2f * rmin : 1e-3f;
+  const float ha = 1e-2f;
+  for (const auto& s : src_) {
+    if (s.kind == EqKind::Isotropic) {
+      const Vec3 d = s.pos - x;
+      const float r2 = lengthSquared(d);
+      if (!(r2 > 0)) continue;
+      const float r = std::sqrt(r2);
+      const float nd = dot(n, d), ad = dot(a, d);
+      if (nd <= 0) continue;
+      const float r5 = r2 * r2 * r;
+      t1 += s.I * (3.0f * nd * ad / r5);
+      t2 += s.I * (3.0f * nd * (5.0f * ad * ad / r2 - 1.0f) / r5);
+      q1 += s.I * (ad / (r2 * r));
+      q2 -= s.I * (nd / (r2 * r));
+    } else {
+      const Spectrum f0 = term(s, x, n);
+      const Spectrum fp = term(s, x + a * h, n), fm = term(s, x - a * h, n);
+      t1 += (fp - fm) * (0.5f / h);
+      t2 += (fp + fm - f0 * 2.0f) * (1.0f / (h * h));
+      const Vec3 np = n * std::cos(ha) + a * std::sin(ha), nm = n * std::cos(ha) - a * std::sin(ha);
+      const Spectrum gp = term(s, x, np), gm = term(s, x, nm);
+      q1 += (gp - gm) * (0.5f / ha);
+      q2 += (gp + gm - f0 * 2.0f) * (1.0f / (ha * ha));
+    }
+  }
+  *d1 = t1;
+  *d2 = t2;
+  *r1 = q1;
+  *r2 = q2;
+}
+
+std::vector<uint8_t> EquivalentSources::importantIndirect(const Vec3& x, const Vec3& n, int k) const {
+  std::vector<uint8_t> mask(src_.size(), 0);
+  std::vector<std::pair<float, uint32_t>> c;
+  c.reserve(src_.size());
+  for (size_t i = 0; i < src_.size(); ++i)
+    if (!src_[i].direct()) c.push_back({float(photometric(term(src_[i], x, n))), uint32_t(i)});
+  const size_t m = std::min(c.size(), size_t(std::max(k, 0)));
+  // Ties broken by index: deterministic.
+  std::partial_sort(c.begin(), c.begin() + m, c.end(), [](const auto& a, const auto& b) {
+    return a.first != b.first ? a.first > b.first : a.second < b.second;
+  });
+  for (size_t i = 0; i < m; ++i) mask[c[i].second] = 1;
+  return mask;
+}
+
+}  // namespace smokevis

@@ -1,0 +1,84 @@
+#pragma once
+// Equivalent point sources (METHOD.md 2.4; seed slides "Sources ponctuelles equivalentes").
+// A record's Monte Carlo samples become point sources from which irradiance anywhere near the record
+// is re-estimated without new paths:
+//   E(p, n) = sum_i I_i(omega'_i) (n . omega'_i) / d'_i^2 * V(x_i, p),  omega'_i = (x_i - p)/d'_i,
+// with the 1/N of the estimator folded into I_i. Kinds:
+//  * Isotropic (indirect hemisphere sample i, uniform or cosine pdf): I_i = L_i d_i^2 / (N pdf(omega_i)),
+//    so at p = x_R the term is exactly the estimator's L_i cos/(N pdf).
+//  * Emitter (a point drawn on an area light with area pdf p_A, M samples): Lambertian,
+//    I(omega') = L_e (n_e . -omega') / (M p_A): exact for the sample point wherever p moves.
+//  * PointLight (a point/spot light): the light itself, I(omega') = the light's spectral intensity
+//    in direction -omega' (IES/cone profile re-evaluated), so spot edges move correctly.
+//  * Directional (sun): irradiance on a plane normal to the beam, `dir` = towards the light.
+// Direct (light) and indirect (hemisphere) sources are kept apart ([choice] METHOD 2.4), so the V
+// term of direct sources captures hard shadow boundaries.
+//
+// Translational derivatives with frozen visibility, along a tangent direction a (n . a = 0), for an
+// isotropic source at d = x_i - x_R, r = |d| (derived in research/literature.md 1.2 [D]; re-derived
+// and checked here: E(s) = I (n.d) |d - s a|^-3):
+//   dE/ds = 3 I (n.d)(a.d) / r^5,   d2E/ds2 = 3 I (n.d) (5 (a.d)^2 / r^2 - 1) / r^5.
+// Tilting the normal n(alpha) = cos(alpha) n + sin(alpha) a (frozen visibility, clamped cosine):
+//   dE/dalpha = sum I (a . omega)/r^2,   d2E/dalpha2 = -sum I (n . omega)/r^2 = -E (no clamping).
+#include <cstdint>
+#include <vector>
+
+#include "core/geometry.h"
+#include "core/scene.h"
+#include "core/spectrum.h"
+#include "core/vecmath.h"
+
+namespace smokevis {
+
+enum class EqKind : uint8_t { Isotropic, Emitter, PointLight, Directional };
+
+struct EquivalentSource {
+  Vec3 pos;      // source position (Directional: unit direction towards the light)
+  Vec3 normal;   // Isotropic: surface normal at x_i facing the record (for the ray offset);
+                 // Emitter: emitting side's unit normal
+  Spectrum I;    // see the kinds above (1/N folded in); PointLight: scale applied to the light's intensity
+  int32_t light = -1;  // scene light index (PointLight / Emitter / Directional), -1 for indirect
+  EqKind kind = EqKind::Isotropic;
+  bool direct() const { return kind != EqKind::Isotropic; }
+};
+
+// Spectral intensity (W sr^-1 nm^-1) of a point/spot light in world direction `dir` (unit, leaving
+// the light), following core/lights.h: spectrum * candela (IES or intensity_cd) * cone falloff.
+Spectrum pointLightIntensity(const Light& light, const Vec3& dir);
+
+class EquivalentSources {
+ public:
+  EquivalentSources() = default;
+  EquivalentSources(const Scene* scene, const RayTracer* tracer) : scene_(scene), tracer_(tracer) {}
+
+  void clear() { src_.clear(); }
+  void add(const EquivalentSource& s) { src_.push_back(s); }
+  const std::vector<EquivalentSource>& sources() const { return src_; }
+  std::vector<EquivalentSource>& sources() { return src_; }
+
+  // Unoccluded contribution of source i at (p, n) (W m^-2 nm^-1); `cos_out` gets n.omega' (>0 lit).
+  Spectrum term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const;
+  // E(p, n) without visibility (frozen: every source counts).
+  Spectrum evaluate(const Vec3& p, const Vec3& n) const;
+  // E(p, n) with visibility V(x_i, p) for every direct source and for the `vis_mask` indirect ones
+  // (vis_mask[i] true = test this source; null = test all). *rays counts shadow rays.
+  Spectrum evaluateVisible(const Vec3& p, const Vec3& n, const std::vector<uint8_t>* vis_mask,
+                           uint64_t* rays) const;
+
+  // Analytic Taylor coefficients at (x, n) along tangent direction a (frozen visibility):
+  // translational dE/ds, d2E/ds2 and rotational dE/dalpha, d2E/dalpha2.
+  void derivatives(const Vec3& x, const Vec3& n, const Vec3& a, Spectrum* d1, Spectrum* d2, Spectrum* r1,
+                   Spectrum* r2) const;
+
+  // Mask selecting the `k` indirect sources with the largest photometric contribution at (x, n):
+  // the ones whose occlusion can change E noticeably (the [choice] that bounds the rho test's cost).
+  std::vector<uint8_t> importantIndirect(const Vec3& x, const Vec3& n, int k) const;
+
+ private:
+  bool visibleFrom(const EquivalentSource& s, const Vec3& p, const Vec3& n) const;
+  const Scene* scene_ = nullptr;
+  const RayTracer* tracer_ = nullptr;
+  std::vector<EquivalentSource> src_;
+};
+
+}  // namespace smokevis

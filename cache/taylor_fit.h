@@ -1,0 +1,102 @@
+#pragma once
+// Second-order Taylor model along one record axis, fitted to equivalent-source values, and the rho
+// test that cuts the axis where the model departs from them (METHOD.md 2.5-2.6). Generic over what
+// is evaluated (surface irradiance, volume fluence, a rotated normal), so surface, volume and
+// spatio-temporal records share it:
+//
+//   model  Etilde(D) = E0 + G1 D + G2 D^2 / 2    (through the record's own value at D = 0)
+//   fit    weighted least squares on samples F_j = value(D_j), D_j = L j / M (j = 1..M), weights
+//          1 / Y(F_j)^2 (relative error, Y = photometric value), per band with a shared 2x2 system
+//   rho    the axis is cut at the last sample before the first j with
+//          |Y(Etilde(D_j)) - Y(F_j)| / Y(F_j) > rho, the model refitted on the kept samples, and
+//          tested again; when fewer than 2 samples survive, the test zooms into [0, D_2] with M new
+//          samples (at most `max_zoom` times), and stops at `min_length`.
+// [choice] least squares over the axis rather than the analytic derivatives at D = 0: exact
+// derivatives fit only near the record, least squares fits the whole kept axis, so axes are longer
+// for the same rho (tests/cache/taylor_fit_test.cpp compares both on a point light).
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "core/spectrum.h"
+
+namespace smokevis {
+
+struct TaylorFit {
+  float length = 0;     // kept axis length
+  Spectrum G1, G2;      // first and second derivative coefficients
+  int evaluations = 0;  // value() calls made
+  bool cut = false;     // true if the rho test shortened the axis
+};
+
+struct RhoTestParams {
+  float rho = 0.1f;        // relative tolerance; <= 0 or inf disables the cut (fit only)
+  int samples = 8;         // M samples along the axis
+  int max_zoom = 2;        // refinements when the light changes within the first two samples
+  float min_length = 0;    // never cut below this
+};
+
+// Least-squares fit of (G1, G2) through E0 on samples (D_j, F_j), j < m; weights w_j.
+void fitTaylor(const Spectrum& E0, const float* D, const Spectrum* F, const float* w, int m, Spectrum* G1,
+               Spectrum* G2);
+inline Spectrum taylorValue(const Spectrum& E0, const Spectrum& G1, const Spectrum& G2, float D) {
+  return E0 + G1 * D + G2 * (0.5f * D * D);
+}
+
+// value(D) -> Spectrum: the reference (e.g. equivalent sources with visibility) at distance D.
+template <class ValueFn>
+TaylorFit fitAxisWithRhoTest(const Spectrum& E0, float length, const RhoTestParams& p, ValueFn&& value) {
+  constexpr int kMax = 32;
+  const int M = std::min(std::max(p.samples, 2), kMax);
+  const bool test = p.rho > 0 && p.rho < 1e30f;
+  const double y0 = photometric(E0);
+  float D[kMax], w[kMax];
+  double Y[kMax];
+  Spectrum F[kMax];
+  TaylorFit out;
+  float L = std::max(length, p.min_length);
+  for (int zoom = 0;; ++zoom) {
+    for (int j = 0; j < M; ++j) {
+      D[j] = L * float(j + 1) / float(M);
+      F[j] = value(D[j]);
+      ++out.evaluations;
+      Y[j] = photometric(F[j]);
+      const double yref = std::max(std::fabs(Y[j]), 1e-3 * std::fabs(y0) + 1e-30);
+      w[j] = float(1.0 / (yref * yref) * (y0 > 0 ? y0 * y0 : 1.0));
+    }
+    int m = M;
+    for (int iter = 0; iter <= M; ++iter) {
+      fitTaylor(E0, D, F, w, m, &out.G1, &out.G2);
+      int fail = -1;
+      if (test)
+        for (int j = 0; j < m; ++j) {
+          const double ym = photometric(taylorValue(E0, out.G1, out.G2, D[j]));
+          const double den = std::max(std::fabs(Y[j]), 1e-6 * std::fabs(y0) + 1e-30);
+          if (std::fabs(ym - Y[j]) / den > p.rho) {
+            fail = j;
+            break;
+          }
+        }
+      if (fail < 0) {
+        out.length = m == M ? L : D[m - 1];
+        out.length = std::max(out.length, p.min_length);
+        return out;
+      }
+      out.cut = true;
+      m = fail;  // keep samples 0..fail-1
+      if (m < 2) break;
+    }
+    // The light changes within the first two samples: zoom in, unless already at the floor.
+    const float next = D[1];
+    if (zoom >= p.max_zoom || next <= p.min_length) {
+      const int keep = std::max(m, 1);
+      fitTaylor(E0, D, F, w, keep, &out.G1, &out.G2);
+      out.length = std::max(m >= 1 ? D[m - 1] : 0.5f * D[0], p.min_length);
+      return out;
+    }
+    L = next;
+  }
+}
+
+}  // namespace smokevis

@@ -1,0 +1,121 @@
+#include "cache/aric_record.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace smokevis;
+
+namespace {
+AricRecord planeRecord(const float len[8]) {
+  AricRecord R;
+  R.p = {0, 0, 0};
+  R.n = {0, 0, 1};
+  R.u = {1, 0, 0};
+  R.v = {0, 1, 0};
+  for (int k = 0; k < 8; ++k) R.len[k] = len[k];
+  R.E = Spectrum(1.0f);
+  for (int k = 0; k < 8; ++k) R.G1[k] = R.G2[k] = R.Grot1[k] = R.Grot2[k] = Spectrum(0.0f);
+  return R;
+}
+}  // namespace
+
+TEST(AricZone, BoundaryPassesThroughAxisEndsAndIsStraightBetween) {
+  const float len[8] = {1, 2, 3, 1, 0.5f, 1, 4, 2};
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR(zoneRadius(len, k * kAricBeta), len[k], 1e-5f) << k;
+  // Points on the segment P1 P2 (sector 1: axes 1 and 2) are exactly on the boundary, tau linear along it.
+  const float a1 = kAricBeta, a2 = 2 * kAricBeta;
+  const float P1x = 2 * std::cos(a1), P1y = 2 * std::sin(a1), P2x = 3 * std::cos(a2), P2y = 3 * std::sin(a2);
+  for (float t : {0.1f, 0.25f, 0.5f, 0.9f}) {
+    const float x = P1x + t * (P2x - P1x), y = P1y + t * (P2y - P1y);
+    const ZoneLocation z = locateInZone(len, x, y);
+    EXPECT_EQ(z.k1, 1);
+    EXPECT_EQ(z.k2, 2);
+    EXPECT_NEAR(z.rpp, std::sqrt(x * x + y * y), 1e-5f);
+    EXPECT_NEAR(z.tau, t, 1e-5f);
+    // Just inside / just outside.
+    EXPECT_TRUE(locateInZone(len, 0.99f * x, 0.99f * y).inside());
+    EXPECT_FALSE(locateInZone(len, 1.01f * x, 1.01f * y).inside());
+  }
+  // Sector 7 wraps to axis 0.
+  const ZoneLocation z = locateInZone(len, 1.0f, -0.1f);
+  EXPECT_EQ(z.k1, 7);
+  EXPECT_EQ(z.k2, 0);
+}
+
+TEST(AricZone, WeightIsZeroOnBoundaryInfiniteAtCentreAndFallsWithNormalDeviation) {
+  const float len[8] = {1, 1, 2, 2, 1, 1, 0.5f, 0.5f};
+  const AricRecord R = planeRecord(len);
+  AricLookupParams lp;
+  float w;
+  Spectrum e;
+  const Vec3 n{0, 0, 1};
+  // Along axis 2 (+y), length 2: weight (2/r - 1).
+  ASSERT_TRUE(aricContribution(R, {0, 1.0f, 0}, n, lp, &w, &e));
+  EXPECT_NEAR(w, 1.0f, 1e-5f);
+  ASSERT_TRUE(aricContribution(R, {0, 1.999f, 0}, n, lp, &w, &e));
+  EXPECT_NEAR(w, 0.0f, 1e-3f);
+  EXPECT_FALSE(aricContribution(R, {0, 2.001f, 0}, n, lp, &w, &e));
+  ASSERT_TRUE(aricContribution(R, {0, 0, 0}, n, lp, &w, &e));
+  EXPECT_GE(w, kAricMaxWeight * 0.99f);
+  // Tilted normal: factor (1 - alpha/alpha_max).
+  const float alpha = 0.5f * lp.alpha_max;
+  ASSERT_TRUE(aricContribution(R, {0, 1.0f, 0}, {std::sin(alpha), 0, std::cos(alpha)}, lp, &w, &e));
+  EXPECT_NEAR(w, 0.5f, 1e-4f);
+  EXPECT_FALSE(aricContribution(R, {0, 1.0f, 0}, {std::sin(1.01f * lp.alpha_max), 0, std::cos(1.01f * lp.alpha_max)},
+                                lp, &w, &e));
+  // Off the tangent plane (a parallel surface above) and behind (in front of R): rejected.
+  EXPECT_FALSE(aricContribution(R, {0, 0.5f, 0.5f}, n, lp, &w, &e));
+  EXPECT_FALSE(aricContribution(R, {0.3f, 0, -0.05f}, n, lp, &w, &e));  // behind R
+}
+
+TEST(AricZone, TranslationalInterpolationBetweenAxesUsesTau) {
+  const float len[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+  AricRecord R = planeRecord(len);
+  R.G1[0] = Spectrum(1.0f);   // E grows along axis 0
+  R.G1[1] = Spectrum(-1.0f);  // and falls along axis 1
+  R.G2[1] = Spectrum(2.0f);
+  // On axis 0: E + D; on axis 1: E - D + D^2; between, (1-tau)(D) + tau(-D + D^2).
+  const float D = 0.5f;
+  EXPECT_NEAR(aricExtrapolate(R, {D, 0, 0}, {0, 0, 1})[3], 1.0f + D, 1e-5f);
+  const Vec3 on1 = Vec3{std::cos(kAricBeta), std::sin(kAricBeta), 0} * D;
+  EXPECT_NEAR(aricExtrapolate(R, on1, {0, 0, 1})[3], 1.0f - D + D * D, 1e-5f);
+  const float th = 0.3f;
+  ZoneLocation z;
+  const Spectrum mid = aricExtrapolate(R, {D * std::cos(th), D * std::sin(th), 0}, {0, 0, 1}, &z);
+  EXPECT_NEAR(mid[3], 1.0f + (1 - z.tau) * D + z.tau * (-D + D * D), 1e-5f);
+  // Equal axis lengths: tau = sin(phi) / (sin(beta - phi) + sin(phi)).
+  EXPECT_NEAR(z.tau, std::sin(th) / (std::sin(kAricBeta - th) + std::sin(th)), 1e-5f);
+}
+
+TEST(AricZone, RotationalInterpolationGivesNearerAxisTheWeight) {
+  const float len[8] = {1, 1, 1, 1, 1, 1, 1, 1};
+  AricRecord R = planeRecord(len);
+  R.Grot1[0] = Spectrum(1.0f);  // tilting towards axis 0 raises E
+  R.Grot1[1] = Spectrum(0.0f);
+  const float alpha = 0.1f;
+  // Tilt almost exactly towards axis 0 (psi -> 0): the axis-0 coefficient must dominate.
+  const float psi = 0.01f;
+  const Vec3 n{std::sin(alpha) * std::cos(psi), std::sin(alpha) * std::sin(psi), std::cos(alpha)};
+  const float e = aricExtrapolate(R, {0, 0, 0}, n)[0];
+  EXPECT_NEAR(e, 1.0f + (1 - psi / kAricBeta) * alpha, 1e-4f);
+  EXPECT_GT(e - 1.0f, 0.95f * alpha);  // the slide's literal (psi/beta) order would give ~0
+}
+
+TEST(AricRecordBounds, ContainTheZone) {
+  const float len[8] = {1, 2, 3, 1, 0.5f, 1, 4, 2};
+  AricRecord R = planeRecord(len);
+  R.n = normalize(Vec3{0.3f, 0.4f, 0.8f});
+  const Frame f = Frame::fromZ(R.n);
+  R.u = f.x;
+  R.v = f.y;
+  const Bounds3 b = R.bounds();
+  for (int i = 0; i < 64; ++i) {
+    const float th = 2 * kPi * i / 64;
+    const float r = zoneRadius(len, th) * 0.999f;
+    EXPECT_TRUE(b.contains(R.p + (R.u * std::cos(th) + R.v * std::sin(th)) * r)) << i;
+  }
+  EXPECT_TRUE(R.isFinite());
+  R.G1[3][5] = NAN;
+  EXPECT_FALSE(R.isFinite());
+}

@@ -1,0 +1,79 @@
+#include "cache/record_index.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <set>
+
+using namespace smokevis;
+
+TEST(RecordIndex, PointQueriesMatchBruteForce) {
+  Bounds3 world;
+  world.expand({0, 0, 0});
+  world.expand({10, 5, 3});
+  RecordIndex idx(world, 8);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> U(0, 1);
+  std::vector<Bounds3> boxes;
+  for (int i = 0; i < 3000; ++i) {
+    const Vec3 c{U(rng) * 10, U(rng) * 5, U(rng) * 3};
+    const float r = 0.02f + 0.5f * U(rng) * U(rng) * U(rng);
+    Bounds3 b;
+    b.lo = c - Vec3{r, r, r * 0.2f};
+    b.hi = c + Vec3{r, r, r * 0.2f};
+    boxes.push_back(b);
+    idx.insert(uint32_t(i), b);
+  }
+  // A few items sticking out of the world go to the overflow list.
+  Bounds3 big;
+  big.lo = {-1, -1, -1};
+  big.hi = {2, 2, 2};
+  boxes.push_back(big);
+  idx.insert(uint32_t(boxes.size() - 1), big);
+  EXPECT_EQ(idx.size(), boxes.size());
+  for (int q = 0; q < 2000; ++q) {
+    const Vec3 p{U(rng) * 10, U(rng) * 5, U(rng) * 3};
+    std::set<uint32_t> want, got;
+    for (uint32_t i = 0; i < boxes.size(); ++i)
+      if (boxes[i].contains(p)) want.insert(i);
+    std::vector<uint32_t> seen;
+    idx.forEachContaining(p, [&](uint32_t id) { seen.push_back(id); });
+    got.insert(seen.begin(), seen.end());
+    EXPECT_EQ(got.size(), seen.size()) << "an item was reported twice";
+    EXPECT_EQ(want, got);
+  }
+  Bounds3 q;
+  q.lo = {2, 1, 1};
+  q.hi = {3, 2, 1.5f};
+  std::vector<uint32_t> want;
+  for (uint32_t i = 0; i < boxes.size(); ++i)
+    if (boxes[i].lo.x <= q.hi.x && boxes[i].hi.x >= q.lo.x && boxes[i].lo.y <= q.hi.y && boxes[i].hi.y >= q.lo.y &&
+        boxes[i].lo.z <= q.hi.z && boxes[i].hi.z >= q.lo.z)
+      want.push_back(i);
+  EXPECT_EQ(idx.overlapping(q), want);
+}
+
+TEST(RecordIndex, UpdateShrinksAnItem) {
+  Bounds3 world;
+  world.expand({0, 0, 0});
+  world.expand({1, 1, 1});
+  RecordIndex idx(world, 2);
+  for (int i = 0; i < 20; ++i) {
+    Bounds3 b;
+    b.lo = {0.05f * i, 0.4f, 0.4f};
+    b.hi = {0.05f * i + 0.1f, 0.6f, 0.6f};
+    idx.insert(uint32_t(i), b);
+  }
+  Bounds3 old_b, new_b;
+  old_b.lo = {0.5f, 0.4f, 0.4f};
+  old_b.hi = {0.6f, 0.6f, 0.6f};
+  new_b.lo = {0.5f, 0.49f, 0.49f};
+  new_b.hi = {0.51f, 0.51f, 0.51f};
+  idx.update(10, old_b, new_b);
+  int hits = 0;
+  idx.forEachContaining({0.58f, 0.5f, 0.5f}, [&](uint32_t id) { hits += id == 10; });
+  EXPECT_EQ(hits, 0);
+  idx.forEachContaining({0.505f, 0.5f, 0.5f}, [&](uint32_t id) { hits += id == 10; });
+  EXPECT_EQ(hits, 1);
+  EXPECT_EQ(idx.size(), 20u);
+}
