@@ -47,8 +47,8 @@ float zoneRadius(const float len[kAricAxes], float theta) {
   return rpp;
 }
 
-Bounds3 AricRecord::bounds() const {
-  const float r = maxLength();
+Bounds3 AricRecord::bounds(float scale) const {
+  const float r = maxLength() * scale;
   // The disc of radius r around p in the plane with normal n has half-extent r*sqrt(1 - n_i^2)
   // along world axis i; add the out-of-plane slab (AricLookupParams::max_plane_offset <= 0.1).
   Bounds3 b;
@@ -74,13 +74,18 @@ inline Spectrum extrapolate(const AricRecord& R, const ZoneLocation& z, float al
   const float D = z.rp;
   Spectrum e = R.E;
   // Translational: (1 - tau) (G1_k1 D + G2_k1 D^2/2) + tau (G1_k2 D + G2_k2 D^2/2), E counted once.
-  const float a1 = (1.0f - z.tau), a2 = z.tau, D1 = D, D2 = 0.5f * D * D;
+  // Each axis model is evaluated at most at its own (validated) length: between a short and a long
+  // axis, |RP| exceeds the short one's length, where its quadratic was never checked ([choice],
+  // docs/method.md: hold the end value).
+  const float a1 = (1.0f - z.tau), a2 = z.tau;
+  const float Da = std::min(D, R.len[z.k1]), Db = std::min(D, R.len[z.k2]);
+  const float D1a = Da, D2a = 0.5f * Da * Da, D1b = Db, D2b = 0.5f * Db * Db;
   const Spectrum& g11 = R.G1[z.k1];
   const Spectrum& g21 = R.G2[z.k1];
   const Spectrum& g12 = R.G1[z.k2];
   const Spectrum& g22 = R.G2[z.k2];
   for (int b = 0; b < kSpectrumBands; ++b)
-    e.v[b] += a1 * (g11.v[b] * D1 + g21.v[b] * D2) + a2 * (g12.v[b] * D1 + g22.v[b] * D2);
+    e.v[b] += a1 * (g11.v[b] * D1a + g21.v[b] * D2a) + a2 * (g12.v[b] * D1b + g22.v[b] * D2b);
   if (alpha > 0) {
     // Tilt direction: n projected on the tangent plane, azimuth psi.
     const float tx = dot(n, R.u), ty = dot(n, R.v);
@@ -122,7 +127,8 @@ bool aricContribution(const AricRecord& R, const Vec3& p, const Vec3& n, const A
   if (!(alpha < lp.alpha_max)) return false;
   const Vec3 d = p - R.p;
   const float h = dot(d, R.n);
-  const ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
+  ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
+  z.rpp *= lp.zone_scale;
   if (!z.inside()) return false;
   if (std::fabs(h) > lp.max_plane_offset * z.rpp) return false;
   if (dot(d, n + R.n) * 0.5f < -lp.front_eps * std::max(z.rp, 1e-6f)) return false;

@@ -65,9 +65,9 @@ struct AricRecord {
     for (float l : len) m = l > m ? l : m;
     return m;
   }
-  // Axis-aligned box around the zone (the disc of radius max d_k in the tangent plane, with a
-  // small out-of-plane slab), for the spatial index.
-  Bounds3 bounds() const;
+  // Axis-aligned box around the zone scaled by `scale` (the disc of radius scale * max d_k in the
+  // tangent plane, with the out-of-plane slab), for the spatial index.
+  Bounds3 bounds(float scale = 1.0f) const;
   // No NaN/Inf anywhere, lengths > 0.
   bool isFinite() const;
   // Memory of one record as stored (bytes).
@@ -81,6 +81,8 @@ struct AricLookupParams {
   float max_plane_offset = 0.1f;
   // Ward's in-front test: reject when (P - x_R).(n_P + n_R)/2 < -front_eps * max(|RP|, 1e-6 m).
   float front_eps = 0.05f;
+  // Zones scaled by this factor (1 = as stored); the render's second try for points no zone covers.
+  float zone_scale = 1.0f;
 };
 
 // Weight and contribution w_R(P) * (E_Tr + E_Rot) of one record at (p, n). Returns false (and

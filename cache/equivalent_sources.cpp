@@ -6,21 +6,6 @@
 
 namespace smokevis {
 
-Spectrum pointLightIntensity(const Light& light, const Vec3& dir) {
-  double cd = light.intensity_cd;
-  if (light.ies) cd = light.ies->candelaAt(light.frame.toLocal(dir));
-  if (light.kind == LightKind::Spot && light.cos_outer > -1.0f) {
-    // Cone falloff: smoothstep between the outer and inner half-angle cosines, about the
-    // photometric axis -frame.z.
-    const float c = -dot(dir, light.frame.z);
-    const float lo = light.cos_outer, hi = std::max(light.cos_inner, light.cos_outer + 1e-6f);
-    float t = (c - lo) / (hi - lo);
-    t = std::min(std::max(t, 0.0f), 1.0f);
-    cd *= t * t * (3.0f - 2.0f * t);
-  }
-  return light.spectrum * float(cd);
-}
-
 Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
   if (s.kind == EqKind::Directional) {
     const float c = dot(n, s.pos);
@@ -36,20 +21,22 @@ Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const
   switch (s.kind) {
     case EqKind::Isotropic:
       return s.I * (c / r2);
+    case EqKind::Reflector:
     case EqKind::Emitter: {
       const float ce = -dot(s.normal, w);
       return ce > 0 ? s.I * (ce * c / r2) : Spectrum(0.0f);
     }
     case EqKind::PointLight:
-      return pointLightIntensity(scene_->lights[s.light], -w) * s.I * (c / r2);
+      return intensityToward(scene_->lights[s.light], -w) * s.I * (c / r2);
     default:
       return Spectrum(0.0f);
   }
 }
 
-Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n) const {
+Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n, bool origin_visible_only) const {
   Spectrum e(0.0f);
-  for (const auto& s : src_) e += term(s, p, n);
+  for (const auto& s : src_)
+    if (s.visible_at_origin || !origin_visible_only) e += term(s, p, n);
   return e;
 }
 
@@ -91,6 +78,7 @@ void EquivalentSources::derivatives(const Vec3& x, const Vec3& n, const Vec3& a,
   const float h = std::isfinite(rmin) ? 1e-2f * rmin : 1e-3f;
   const float ha = 1e-2f;
   for (const auto& s : src_) {
+    if (!s.visible_at_origin) continue;
     if (s.kind == EqKind::Isotropic) {
       const Vec3 d = s.pos - x;
       const float r2 = lengthSquared(d);

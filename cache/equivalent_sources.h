@@ -6,6 +6,12 @@
 // with the 1/N of the estimator folded into I_i. Kinds:
 //  * Isotropic (indirect hemisphere sample i, uniform or cosine pdf): I_i = L_i d_i^2 / (N pdf(omega_i)),
 //    so at p = x_R the term is exactly the estimator's L_i cos/(N pdf).
+//  * Reflector (the same sample, default for hits on surfaces): the hit point is a patch of a
+//    Lambertian surface, whose *radiance* towards p is the same in every direction, so its intensity
+//    follows the patch's cosine: I(omega') = I_i (n_i . -omega') / (n_i . -omega_i). This is the
+//    direction-dependent I^eq_i(omega') of the slides; the isotropic form overestimates E when p
+//    moves (measured: +6% mean at 0.7 of an axis in a rho = 0.5 box; docs/method.md). Grazing hits
+//    (n_i . -omega_i < 0.1) stay isotropic.
 //  * Emitter (a point drawn on an area light with area pdf p_A, M samples): Lambertian,
 //    I(omega') = L_e (n_e . -omega') / (M p_A): exact for the sample point wherever p moves.
 //  * PointLight (a point/spot light): the light itself, I(omega') = the light's spectral intensity
@@ -30,7 +36,7 @@
 
 namespace smokevis {
 
-enum class EqKind : uint8_t { Isotropic, Emitter, PointLight, Directional };
+enum class EqKind : uint8_t { Isotropic, Reflector, Emitter, PointLight, Directional };
 
 struct EquivalentSource {
   Vec3 pos;      // source position (Directional: unit direction towards the light)
@@ -39,12 +45,9 @@ struct EquivalentSource {
   Spectrum I;    // see the kinds above (1/N folded in); PointLight: scale applied to the light's intensity
   int32_t light = -1;  // scene light index (PointLight / Emitter / Directional), -1 for indirect
   EqKind kind = EqKind::Isotropic;
-  bool direct() const { return kind != EqKind::Isotropic; }
+  bool visible_at_origin = true;  // V(x_i, x_R): false for a light sample occluded at the record
+  bool direct() const { return light >= 0; }
 };
-
-// Spectral intensity (W sr^-1 nm^-1) of a point/spot light in world direction `dir` (unit, leaving
-// the light), following core/lights.h: spectrum * candela (IES or intensity_cd) * cone falloff.
-Spectrum pointLightIntensity(const Light& light, const Vec3& dir);
 
 class EquivalentSources {
  public:
@@ -58,14 +61,16 @@ class EquivalentSources {
 
   // Unoccluded contribution of source i at (p, n) (W m^-2 nm^-1); `cos_out` gets n.omega' (>0 lit).
   Spectrum term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const;
-  // E(p, n) without visibility (frozen: every source counts).
-  Spectrum evaluate(const Vec3& p, const Vec3& n) const;
+  // E(p, n) with frozen visibility: every source visible at the record's origin counts (all of
+  // them if `origin_visible_only` is false).
+  Spectrum evaluate(const Vec3& p, const Vec3& n, bool origin_visible_only = true) const;
   // E(p, n) with visibility V(x_i, p) for every direct source and for the `vis_mask` indirect ones
   // (vis_mask[i] true = test this source; null = test all). *rays counts shadow rays.
   Spectrum evaluateVisible(const Vec3& p, const Vec3& n, const std::vector<uint8_t>* vis_mask,
                            uint64_t* rays) const;
 
-  // Analytic Taylor coefficients at (x, n) along tangent direction a (frozen visibility):
+  // Analytic Taylor coefficients at (x, n) along tangent direction a (frozen visibility, sources
+  // visible at the origin):
   // translational dE/ds, d2E/ds2 and rotational dE/dalpha, d2E/dalpha2.
   void derivatives(const Vec3& x, const Vec3& n, const Vec3& a, Spectrum* d1, Spectrum* d2, Spectrum* r1,
                    Spectrum* r2) const;

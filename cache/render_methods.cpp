@@ -8,17 +8,19 @@
 #include <chrono>
 #include <cmath>
 
+#include "cache/cache_state.h"
 #include "cache/snapshot.h"
 #include "core/error.h"
 #include "core/sampler.h"
 
 namespace smokevis {
 
-// The cache implementations replace this with their own state (issue 4, 7, 8).
-struct CacheState {};
+// CacheState is defined in cache/cache_state.h (surface caches; volume/temporal caches add theirs).
 std::shared_ptr<CacheState> makeCacheState() { return std::make_shared<CacheState>(); }
 
-std::vector<std::string> availableMethods() { return {"pt"}; }
+std::vector<std::string> availableMethods() { return {"pt", "aric", "mdic", "hmdic"}; }
+
+static bool isCacheMethod(const std::string& m) { return m == "aric" || m == "mdic" || m == "hmdic"; }
 
 static void requireKnown(const std::string& method) {
   for (const auto& m : availableMethods())
@@ -29,9 +31,10 @@ static void requireKnown(const std::string& method) {
 }
 
 MethodResult renderWithMethod(const std::string& method, const Scene& scene, const RayTracer& tracer,
-                              const Camera& camera, const RenderSettings& settings, const CacheParams&,
-                              CacheState*, const ProgressCallback& progress) {
+                              const Camera& camera, const RenderSettings& settings, const CacheParams& params,
+                              CacheState* state, const ProgressCallback& progress) {
   requireKnown(method);
+  if (isCacheMethod(method)) return renderCached(method, scene, tracer, camera, settings, params, state, progress);
   MethodResult r;
   RenderStats st;
   r.image = renderPathTraced(scene, tracer, camera, settings, &st, progress);
@@ -100,7 +103,8 @@ std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTrac
 std::vector<SensorResult> irradianceWithMethod(const std::string& method, const Scene& scene,
                                                const RayTracer& tracer, const std::vector<Sensor>& sensors,
                                                int samples, const RenderSettings& settings,
-                                               const CacheParams&, CacheState*, nlohmann::json* stats) {
+                                               const CacheParams& params, CacheState* state,
+                                               nlohmann::json* stats) {
   requireKnown(method);
   for (size_t i = 0; i < sensors.size(); ++i) {
     const Sensor& s = sensors[i];
@@ -109,12 +113,22 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
                        "sensor needs a finite position and a finite non-zero normal (x,y,z,nx,ny,nz)");
   }
   if (samples < 1) throw InputError("", "samples", "need at least 1 sample per sensor");
+  if (isCacheMethod(method))
+    return irradianceCached(method, scene, tracer, sensors, samples, settings, params, state, stats);
   return irradiancePathTraced(scene, tracer, sensors, samples, settings, stats);
 }
 
-// Snapshot hooks for the placeholder state (no records yet); the caches replace these.
-nlohmann::json cacheStateStats(const CacheState&) {
-  return {{"records", 0}, {"records_by_kind", nlohmann::json::object()}, {"memory_bytes", 0}, {"hits", 0},
+// Snapshot hooks. Stats are real; record (de)serialisation is not written yet (the surface caches'
+// records are trivially copyable, cache/cache_state.h), so a snapshot still carries no sections.
+nlohmann::json cacheStateStats(const CacheState& st) {
+  const size_t na = st.aric ? st.aric->records().size() : 0, nm = st.mdic ? st.mdic->records().size() : 0,
+               nh = st.hmdic ? st.hmdic->records().size() : 0;
+  const size_t mem = (st.aric ? st.aric->memoryBytes() : 0) + (st.mdic ? st.mdic->memoryBytes() : 0) +
+                     (st.hmdic ? st.hmdic->memoryBytes() : 0);
+  return {{"records", na + nm + nh},
+          {"records_by_kind", {{"aric.surface", na}, {"mdic.surface", nm}, {"hmdic.surface", nh}}},
+          {"memory_bytes", mem},
+          {"hits", 0},
           {"misses", 0}};
 }
 CacheSnapshot serializeCacheState(const CacheState&) {

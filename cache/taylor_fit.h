@@ -8,9 +8,10 @@
 //   fit    weighted least squares on samples F_j = value(D_j), D_j = L j / M (j = 1..M), weights
 //          1 / Y(F_j)^2 (relative error, Y = photometric value), per band with a shared 2x2 system
 //   rho    the axis is cut at the last sample before the first j with
-//          |Y(Etilde(D_j)) - Y(F_j)| / Y(F_j) > rho, the model refitted on the kept samples, and
-//          tested again; when fewer than 2 samples survive, the test zooms into [0, D_2] with M new
-//          samples (at most `max_zoom` times), and stops at `min_length`.
+//          |Y(Etilde(D_j)) - Y(F_j)| / Y(F_j) > rho (at the first sample if j = 1), and the model
+//          is refitted on M new samples over the shorter axis and tested again, until every sample
+//          passes (at most `max_iterations` rounds; never below `min_length`). The kept model is
+//          thus checked at M points spread over its whole final length.
 // [choice] least squares over the axis rather than the analytic derivatives at D = 0: exact
 // derivatives fit only near the record, least squares fits the whole kept axis, so axes are longer
 // for the same rho (tests/cache/taylor_fit_test.cpp compares both on a point light).
@@ -33,7 +34,7 @@ struct TaylorFit {
 struct RhoTestParams {
   float rho = 0.1f;        // relative tolerance; <= 0 or inf disables the cut (fit only)
   int samples = 8;         // M samples along the axis
-  int max_zoom = 2;        // refinements when the light changes within the first two samples
+  int max_iterations = 6;  // shrink-and-refit rounds
   float min_length = 0;    // never cut below this
 };
 
@@ -56,7 +57,7 @@ TaylorFit fitAxisWithRhoTest(const Spectrum& E0, float length, const RhoTestPara
   Spectrum F[kMax];
   TaylorFit out;
   float L = std::max(length, p.min_length);
-  for (int zoom = 0;; ++zoom) {
+  for (int it = 0;; ++it) {
     for (int j = 0; j < M; ++j) {
       D[j] = L * float(j + 1) / float(M);
       F[j] = value(D[j]);
@@ -65,34 +66,24 @@ TaylorFit fitAxisWithRhoTest(const Spectrum& E0, float length, const RhoTestPara
       const double yref = std::max(std::fabs(Y[j]), 1e-3 * std::fabs(y0) + 1e-30);
       w[j] = float(1.0 / (yref * yref) * (y0 > 0 ? y0 * y0 : 1.0));
     }
-    int m = M;
-    for (int iter = 0; iter <= M; ++iter) {
-      fitTaylor(E0, D, F, w, m, &out.G1, &out.G2);
-      int fail = -1;
-      if (test)
-        for (int j = 0; j < m; ++j) {
-          const double ym = photometric(taylorValue(E0, out.G1, out.G2, D[j]));
-          const double den = std::max(std::fabs(Y[j]), 1e-6 * std::fabs(y0) + 1e-30);
-          if (std::fabs(ym - Y[j]) / den > p.rho) {
-            fail = j;
-            break;
-          }
-        }
-      if (fail < 0) {
-        out.length = m == M ? L : D[m - 1];
-        out.length = std::max(out.length, p.min_length);
-        return out;
+    fitTaylor(E0, D, F, w, M, &out.G1, &out.G2);
+    out.length = L;
+    if (!test) return out;
+    int fail = -1;
+    for (int j = 0; j < M; ++j) {
+      const double ym = photometric(taylorValue(E0, out.G1, out.G2, D[j]));
+      const double den = std::max(std::fabs(Y[j]), 1e-6 * std::fabs(y0) + 1e-30);
+      if (std::fabs(ym - Y[j]) / den > p.rho) {
+        fail = j;
+        break;
       }
-      out.cut = true;
-      m = fail;  // keep samples 0..fail-1
-      if (m < 2) break;
     }
-    // The light changes within the first two samples: zoom in, unless already at the floor.
-    const float next = D[1];
-    if (zoom >= p.max_zoom || next <= p.min_length) {
-      const int keep = std::max(m, 1);
-      fitTaylor(E0, D, F, w, keep, &out.G1, &out.G2);
-      out.length = std::max(m >= 1 ? D[m - 1] : 0.5f * D[0], p.min_length);
+    if (fail < 0) return out;
+    out.cut = true;
+    // Shrink to the last good sample (or the first sample) and refit on M new samples there.
+    const float next = std::max(fail >= 1 ? D[fail - 1] : D[0], p.min_length);
+    if (L <= p.min_length || it >= p.max_iterations) {
+      out.length = std::max(fail >= 1 ? D[fail - 1] : p.min_length, p.min_length);
       return out;
     }
     L = next;

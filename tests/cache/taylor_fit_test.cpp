@@ -118,7 +118,7 @@ TEST(TaylorFit, RhoCutsAnAxisCrossingAStepAndKeepsASmoothOne) {
   EXPECT_FLOAT_EQ(smooth.length, 1.0f);
   EXPECT_NEAR(smooth.G1[0], 0.5f, 1e-3f);
   EXPECT_NEAR(smooth.G2[0], -0.4f, 1e-3f);
-  // Step right next to the record: zooms in and stops at the floor.
+  // Step right next to the record: shrinks down to the floor.
   const TaylorFit tiny =
       fitAxisWithRhoTest(E0, 1.0f, p, [](float D) { return Spectrum(D < 0.005f ? 1.0f : 0.0f); });
   EXPECT_TRUE(tiny.cut);

@@ -1,0 +1,340 @@
+#include "cache/aric_cache.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cache/equivalent_sources.h"
+#include "cache/record_sampling.h"
+#include "cache/taylor_fit.h"
+
+namespace smokevis {
+
+namespace {
+constexpr float kIndexScale = 1.5f;  // index boxes cover the relaxed zones of the render's second try
+
+Bounds3 worldFor(const Scene& scene, float rmax) {
+  Bounds3 b = scene.bounds();
+  if (b.empty()) {
+    b.expand({-1, -1, -1});
+    b.expand({1, 1, 1});
+  }
+  const float m = kIndexScale * rmax * 1.1f + 1e-3f;
+  b.lo = b.lo - Vec3{m, m, m};
+  b.hi = b.hi + Vec3{m, m, m};
+  return b;
+}
+}  // namespace
+
+AricCache::AricCache(const Scene& scene, const AricSettings& s) : s_(s) {
+  lp_.alpha_max = s.alpha_max;
+  index_.reset(worldFor(scene, s.rmax));
+}
+
+bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec3& p, const Vec3& n,
+                             uint64_t stream_key, float r_floor, AricRecord* R, AricCreateStats* st) const {
+  const RayTracer& tracer = pt.tracer();
+  const Frame f = Frame::fromZ(n);
+  R->p = p;
+  R->n = n;
+  R->u = f.x;
+  R->v = f.y;
+
+  // 1. Monte Carlo samples -> E(R) and equivalent sources.
+  HemisphereGather g;
+  gatherHemisphere(pt, p, f, s_.samples, s_.seed, recordStream(stream_key, 0), &g);
+  st->rays += g.rays;
+  st->nonfinite += g.nonfinite;
+  EquivalentSources eq(&scene, &tracer);
+  const float cells = float(g.s.size());
+  for (const HemisphereSample& h : g.s) {
+    if (h.L.isBlack()) continue;
+    EquivalentSource e;
+    if (std::isfinite(h.dist)) {
+      e.pos = h.hit_p;
+      e.normal = h.hit_n;
+      // I = L d^2 / (N pdf), pdf = cos / pi; Reflector: divided by the patch cosine towards x_R.
+      e.I = h.L * (kPi * h.dist * h.dist / (cells * std::max(h.cos_theta, 1e-6f)));
+      const float ci = dot(h.hit_n, -h.wi);
+      if (ci >= 0.1f) {
+        e.kind = EqKind::Reflector;
+        e.I = e.I / ci;
+      } else {
+        e.kind = EqKind::Isotropic;
+      }
+    } else {
+      e.kind = EqKind::Directional;
+      e.pos = h.wi;
+      e.I = h.L * (kPi / (cells * std::max(h.cos_theta, 1e-6f)));
+    }
+    if (e.I.isFinite()) eq.add(e);
+  }
+  double var_dir = 0;
+  uint64_t rays = 0;
+  const Spectrum Ed = gatherDirect(pt, scene, p, n, s_.direct_samples, s_.seed, recordStream(stream_key, 1), &eq,
+                                   &var_dir, &rays);
+  R->E = g.E + Ed;
+  R->E_stderr_lux = float(std::sqrt(g.var_lux + var_dir));
+
+  // 2. Axis lengths from the nearest geometry.
+  float len[kAricAxes];
+  const Vec3 o = offsetRayOrigin(p, n);
+  for (int k = 0; k < kAricAxes; ++k) {
+    len[k] = s_.rmax;
+    SurfaceHit hit;
+    ++rays;
+    if (tracer.intersect(Ray{o, R->axis(k), s_.rmax}, &hit)) len[k] = std::min(len[k], hit.t);
+  }
+  for (const HemisphereSample& h : g.s) {
+    if (!std::isfinite(h.dist)) continue;
+    const float x = dot(h.wi, R->u), y = dot(h.wi, R->v);
+    if (x * x + y * y < 1e-8f) continue;
+    float th = std::atan2(y, x);
+    if (th < 0) th += 2.0f * kPi;
+    const int k = int(std::lround(th / kAricBeta)) % kAricAxes;  // sector centred on axis k
+    len[k] = std::min(len[k], h.dist);
+  }
+  for (float& l : len) l = std::min(std::max(l, r_floor), s_.rmax);
+
+  // 3. Translational models with the rho test (visibility re-tested along the axis).
+  const std::vector<uint8_t> mask = eq.importantIndirect(p, n, s_.vis_indirect);
+  RhoTestParams rp;
+  rp.rho = s_.rho;
+  rp.samples = s_.rho_samples;
+  rp.min_length = r_floor;
+  for (int k = 0; k < kAricAxes; ++k) {
+    const Vec3 a = R->axis(k);
+    const TaylorFit fit = fitAxisWithRhoTest(R->E, len[k], rp, [&](float D) {
+      return eq.evaluateVisible(p + a * D, n, &mask, &rays);
+    });
+    R->len[k] = fit.length;
+    R->G1[k] = fit.G1;
+    R->G2[k] = fit.G2;
+    st->axes_cut += fit.cut ? 1 : 0;
+  }
+  // 3b. [choice] The rho test between axes too: on each sector's bisector, the interpolated model
+  // (tau blend of the two axes) against the equivalent sources; where it fails, both axes of the
+  // sector are shortened to the last good point (their fits stay valid on a shorter range).
+  for (int round = 0; round < 3; ++round) {
+    bool changed = false;
+    for (int k = 0; k < kAricAxes; ++k) {
+      const int k2 = (k + 1) % kAricAxes;
+      const float th = (float(k) + 0.5f) * kAricBeta;
+      const Vec3 dir = R->u * std::cos(th) + R->v * std::sin(th);
+      const float rpp = zoneRadius(R->len, th);
+      const int M = s_.rho_samples;
+      float good = 0;
+      bool fail = false;
+      for (int j = 1; j <= M; ++j) {
+        const float D = rpp * float(j) / float(M);
+        const Vec3 q = p + dir * D;
+        const double ye = photometric(eq.evaluateVisible(q, n, &mask, &rays));
+        const double ym = photometric(aricExtrapolate(*R, q, n));
+        if (std::fabs(ym - ye) > s_.rho * std::max(ye, 1e-6 * photometric(R->E) + 1e-30)) {
+          fail = true;
+          break;
+        }
+        good = D;
+      }
+      if (!fail) continue;
+      const float scale = std::max(good, r_floor) / rpp;
+      if (scale >= 1.0f) continue;
+      R->len[k] = std::max(R->len[k] * scale, r_floor);
+      R->len[k2] = std::max(R->len[k2] * scale, r_floor);
+      changed = true;
+    }
+    if (!changed) break;
+  }
+
+  // 4. Rotational models: the normal tilted towards each axis, same point (visibility unchanged).
+  RhoTestParams rr;
+  rr.rho = 0;
+  rr.samples = 4;
+  for (int k = 0; k < kAricAxes; ++k) {
+    const Vec3 a = R->axis(k);
+    const TaylorFit fit = fitAxisWithRhoTest(R->E, s_.alpha_max, rr, [&](float al) {
+      return eq.evaluate(p, n * std::cos(al) + a * std::sin(al));
+    });
+    R->Grot1[k] = fit.G1;
+    R->Grot2[k] = fit.G2;
+  }
+  st->rays += rays;
+  if (!R->isFinite()) {
+    ++st->nonfinite;
+    return false;
+  }
+  return true;
+}
+
+bool AricCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum) const {
+  float wsum = 0;
+  Spectrum acc(0.0f);
+  index_.forEachContaining(p, [&](uint32_t id) {
+    float w;
+    Spectrum v;
+    if (aricContribution(records_[id], p, n, lp_, &w, &v)) {
+      wsum += w;
+      acc += v;
+    }
+  });
+  if (weight_sum) *weight_sum = wsum;
+  if (!(wsum > 0)) return false;
+  *E = acc / wsum;
+  return true;
+}
+
+bool AricCache::covered(const Vec3& p, const Vec3& n) const {
+  bool any = false;
+  index_.forEachContaining(p, [&](uint32_t id) {
+    if (any) return;
+    float w;
+    Spectrum v;
+    // Cheap test: zone + normal + front tests, without evaluating the models.
+    const AricRecord& R = records_[id];
+    const float alpha = std::atan2(length(cross(n, R.n)), dot(n, R.n));
+    if (!(alpha < lp_.alpha_max)) return;
+    (void)w;
+    (void)v;
+    const Vec3 d = p - R.p;
+    const ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
+    if (!z.inside() || std::fabs(dot(d, R.n)) > lp_.max_plane_offset * z.rpp) return;
+    if (dot(d, n + R.n) * 0.5f < -lp_.front_eps * std::max(z.rp, 1e-6f)) return;
+    any = true;
+  });
+  return any;
+}
+
+void AricCache::insert(AricRecord&& R) {
+  R.id = uint32_t(records_.size());
+  index_.insert(R.id, R.bounds(kIndexScale));
+  records_.push_back(std::move(R));
+}
+
+namespace {
+struct Candidate {
+  Vec3 p, n;
+  float floor = 0;
+  uint64_t key = 0;
+  bool valid = false;
+};
+}  // namespace
+
+FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                    tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress) {
+  const PathTracer pt(scene, tracer);
+  const int W = camera.width;
+  const auto batches = coarseToFineBatches(camera.width, camera.height);
+  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
+  auto candidate = [&](uint32_t pix) {
+    Candidate c;
+    const Ray ray = camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f);
+    const PrimaryHit h = tracePrimary(tracer, ray);
+    if (!h.valid) return c;
+    c.p = h.hit.p;
+    c.n = h.n;
+    c.floor = std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t));
+    c.key = pix;
+    c.valid = true;
+    return c;
+  };
+  auto needs = [&](uint32_t pix) {
+    const Candidate c = candidate(pix);
+    ++rays;
+    return c.valid && !covered(c.p, c.n);
+  };
+  auto make = [&](uint32_t pix, AricRecord* R) {
+    const Candidate c = candidate(pix);
+    AricCreateStats s;
+    const bool ok = createRecord(scene, pt, c.p, c.n, c.key, std::min(c.floor, s_.rmax), R, &s);
+    rays += s.rays + 1;
+    nonfinite += s.nonfinite;
+    cut += s.axes_cut;
+    return ok;
+  };
+  auto still = [&](uint32_t pix) {
+    const Candidate c = candidate(pix);
+    return !covered(c.p, c.n);
+  };
+  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena, progress);
+  st->rays += rays;
+  st->nonfinite += nonfinite;
+  st->axes_cut += cut;
+  return fs;
+}
+
+FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
+                                  const std::vector<Vec3>& n, tbb::task_arena& arena, AricCreateStats* st) {
+  const PathTracer pt(scene, tracer);
+  std::vector<std::vector<uint32_t>> batches(1);
+  for (uint32_t i = 0; i < p.size(); ++i) batches[0].push_back(i);
+  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
+  auto needs = [&](uint32_t i) { return !covered(p[i], n[i]); };
+  auto make = [&](uint32_t i, AricRecord* R) {
+    AricCreateStats s;
+    const bool ok = createRecord(scene, pt, p[i], n[i], (uint64_t(1) << 40) + i, s_.rmin, R, &s);
+    rays += s.rays;
+    nonfinite += s.nonfinite;
+    cut += s.axes_cut;
+    return ok;
+  };
+  auto still = [&](uint32_t i) { return !covered(p[i], n[i]); };
+  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena);
+  st->rays += rays;
+  st->nonfinite += nonfinite;
+  st->axes_cut += cut;
+  return fs;
+}
+
+Image AricCache::render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
+                        tbb::task_arena& arena, CacheRenderStats* st, const ProgressCallback& progress) const {
+  AricLookupParams relaxed = lp_;
+  relaxed.zone_scale = kIndexScale;
+  auto E = [&](const PrimaryHit& h, Sampler&, uint64_t*, Spectrum* e) { return lookup(h.hit.p, h.n, e); };
+  auto fallback = [&](const PrimaryHit& h, Sampler&, uint64_t*, Spectrum* e) {
+    float wsum = 0;
+    Spectrum acc(0.0f);
+    index_.forEachContaining(h.hit.p, [&](uint32_t id) {
+      float w;
+      Spectrum v;
+      if (aricContribution(records_[id], h.hit.p, h.n, relaxed, &w, &v)) {
+        wsum += w;
+        acc += v;
+      }
+    });
+    if (!(wsum > 0)) return false;
+    *e = acc / wsum;
+    return true;
+  };
+  return renderFromIrradiance(scene, tracer, camera, rs, arena, E, fallback, st, progress);
+}
+
+void AricCache::writeRecordsPng(const Image& image, const Camera& camera, const RayTracer& tracer,
+                                const std::string& path) const {
+  std::vector<unsigned char> rgb = tonemapRgb8(image);
+  const int W = image.width, H = image.height;
+  const unsigned char zone[3] = {40, 200, 255}, dot_c[3] = {255, 40, 40};
+  for (const AricRecord& R : records_) {
+    float cx, cy;
+    if (!projectToPixel(camera, R.p, &cx, &cy)) continue;
+    if (!tracer.visible(camera.position, offsetRayOrigin(R.p, R.n))) continue;
+    constexpr int kSeg = 32;
+    float px0 = 0, py0 = 0;
+    bool have = false;
+    for (int i = 0; i <= kSeg; ++i) {
+      const float th = 2.0f * kPi * float(i % kSeg) / kSeg;
+      const float r = zoneRadius(R.len, th);
+      const Vec3 q = R.p + (R.u * std::cos(th) + R.v * std::sin(th)) * r;
+      float px, py;
+      const bool ok = projectToPixel(camera, q, &px, &py);
+      if (ok && have) drawLine(rgb, W, H, px0, py0, px, py, zone);
+      px0 = px;
+      py0 = py;
+      have = ok;
+    }
+    drawDot(rgb, W, H, cx, cy, 1, dot_c);
+  }
+  writePngRgb8(rgb, W, H, path);
+}
+
+}  // namespace smokevis

@@ -1,0 +1,81 @@
+#pragma once
+// ARIC: the adaptive-record surface irradiance cache (METHOD.md 2; docs/method.md "ARIC").
+//
+// Record creation at (x_R, n_R): hemisphere paths + light samples (cache/record_sampling.h) ->
+// E(R) = E_direct + E_indirect and equivalent sources (cache/equivalent_sources.h); 8 axis
+// lengths from the nearest geometry (a ray along each axis, and the hit distances of hemisphere
+// samples projecting into the axis' pi/4 sector), clamped to [r_floor, r_max]; per axis the
+// translational model fitted to the equivalent sources *with* visibility and cut by the rho test
+// (cache/taylor_fit.h); per axis the rotational model fitted to the sources with the normal tilted
+// towards the axis, over [0, alpha_max].
+// Fill: coarse-to-fine passes over the image's primary hits (cache/fill_loop.h), deterministic.
+// Render: interpolation only; records hold direct + indirect, so no shadow ray is cast.
+#include <memory>
+#include <vector>
+
+#include "cache/aric_record.h"
+#include "cache/cache_common.h"
+#include "cache/fill_loop.h"
+#include "cache/record_index.h"
+
+namespace smokevis {
+
+struct AricSettings {
+  float rho = 0.1f;
+  float alpha_max = 20.0f * kPi / 180.0f;
+  float rmin = 0.01f, rmax = 0.2f;  // zone clamp (m)
+  int samples = 256;                // hemisphere samples per record
+  int direct_samples = 64;          // area-light samples per record
+  int rho_samples = 8;              // rho-test points per axis
+  int vis_indirect = 16;            // indirect sources whose visibility the rho test checks
+  float pixel_floor = 1.5f;         // r_floor = max(rmin, pixel_floor pixel footprints) when filling from a camera
+  uint64_t seed = 0;
+};
+
+struct AricCreateStats {
+  uint64_t rays = 0, nonfinite = 0, axes_cut = 0;
+};
+
+class AricCache {
+ public:
+  AricCache() = default;
+  AricCache(const Scene& scene, const AricSettings& s);
+  const AricSettings& settings() const { return s_; }
+
+  // Builds one record at (p, n); stream_key makes its samples deterministic. false (and a
+  // nonfinite count) if the record is not finite.
+  bool createRecord(const Scene& scene, const PathTracer& pt, const Vec3& p, const Vec3& n, uint64_t stream_key,
+                    float r_floor, AricRecord* R, AricCreateStats* st) const;
+
+  // Interpolated irradiance at (p, n); false if no record covers the point.
+  bool lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum = nullptr) const;
+  bool covered(const Vec3& p, const Vec3& n) const;
+
+  void insert(AricRecord&& R);
+
+  // Fill from the primary hits of a camera (pixel centres, coarse to fine).
+  FillStats fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                           tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress = {});
+  // Fill at given points (sensors), in order.
+  FillStats fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
+                         const std::vector<Vec3>& n, tbb::task_arena& arena, AricCreateStats* st);
+
+  Image render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
+               tbb::task_arena& arena, CacheRenderStats* st, const ProgressCallback& progress = {}) const;
+
+  // The image with record positions (dots) and zone outlines drawn over it.
+  void writeRecordsPng(const Image& image, const Camera& camera, const RayTracer& tracer,
+                       const std::string& path) const;
+
+  const std::vector<AricRecord>& records() const { return records_; }
+  size_t memoryBytes() const { return records_.capacity() * sizeof(AricRecord) + index_.memoryBytes(); }
+  const RecordIndex& index() const { return index_; }
+
+ private:
+  AricSettings s_;
+  AricLookupParams lp_;
+  std::vector<AricRecord> records_;
+  RecordIndex index_;
+};
+
+}  // namespace smokevis

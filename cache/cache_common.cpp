@@ -1,0 +1,166 @@
+#include "cache/cache_common.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+
+#include <tbb/parallel_for.h>
+
+namespace smokevis {
+
+float sceneExtent(const Scene& scene) {
+  const Bounds3 b = scene.bounds();
+  if (b.empty()) return 1.0f;
+  const Vec3 d = b.diagonal();
+  return std::max(std::max(d.x, d.y), std::max(d.z, 1e-6f));
+}
+
+void defaultRadii(const Scene& scene, double rmin_in, double rmax_in, float* rmin, float* rmax) {
+  const float e = sceneExtent(scene);
+  *rmin = rmin_in > 0 ? float(rmin_in) : 0.005f * e;
+  *rmax = rmax_in > 0 ? float(rmax_in) : 0.32f * e;
+  if (*rmax < *rmin) *rmax = *rmin;
+}
+
+float pixelFootprint(const Camera& camera, float dist) {
+  const float t = std::tan(0.5f * camera.vfov_degrees * kPi / 180.0f);
+  return dist * 2.0f * t / float(std::max(camera.height, 1));
+}
+
+PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray) {
+  PrimaryHit h;
+  if (!tracer.intersect(ray, &h.hit)) return h;
+  h.n = faceForward(h.hit.ng, -ray.d);
+  h.valid = true;
+  return h;
+}
+
+Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                           const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
+                           const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int W = camera.width, H = camera.height;
+  Image img(W, H);
+  constexpr int kTile = 16;
+  const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, ntiles = tx * ty;
+  const int spp = std::max(1, settings.spp);
+  std::atomic<uint64_t> rays{0}, misses{0}, nonfinite{0};
+  std::atomic<int> done{0};
+  std::atomic<bool> cancelled{false};
+  std::mutex pm;
+  arena.execute([&] {
+    tbb::parallel_for(0, ntiles, [&](int tile) {
+      if (cancelled.load(std::memory_order_relaxed)) return;
+      const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
+      const int x1 = std::min(W, x0 + kTile), y1 = std::min(H, y0 + kTile);
+      Sampler sampler(settings.seed);
+      uint64_t r = 0, m = 0, nf = 0;
+      for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+          std::array<double, kSpectrumBands> acc{};
+          for (int s = 0; s < spp; ++s) {
+            sampler.startPixelSample(x, y, uint32_t(s));
+            const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();
+            if (spp == 1) sampler.setDimension(2);
+            const Ray ray = camera.generateRay(float(x) + u.x, float(y) + u.y);
+            ++r;
+            const PrimaryHit h = tracePrimary(tracer, ray);
+            if (!h.valid) continue;
+            Spectrum L(0.0f);
+            if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
+            Spectrum e;
+            if (!E(h, sampler, &r, &e)) {
+              ++m;
+              if (!fallback(h, sampler, &r, &e)) e = Spectrum(0.0f);
+            }
+            L += scene.materials[h.hit.material].reflectance * e * kInvPi;
+            if (!L.isFinite()) {
+              ++nf;
+              continue;
+            }
+            for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
+          }
+          Spectrum& px = img.at(x, y);
+          for (int b = 0; b < kSpectrumBands; ++b) px[b] = float(acc[b] / spp);
+        }
+      rays += r;
+      misses += m;
+      nonfinite += nf;
+      const int d = ++done;
+      if (progress) {
+        std::lock_guard<std::mutex> lock(pm);
+        if (!progress(double(d) / ntiles)) cancelled = true;
+      }
+    });
+  });
+  st->rays += rays;
+  st->misses += misses;
+  st->nonfinite += nonfinite;
+  st->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return img;
+}
+
+bool projectToPixel(const Camera& camera, const Vec3& p, float* px, float* py) {
+  const Frame f = Frame::fromZY(camera.look_at - camera.position, camera.up);
+  const Vec3 l = f.toLocal(p - camera.position);
+  if (l.z <= 1e-6f) return false;
+  const float t = std::tan(0.5f * camera.vfov_degrees * kPi / 180.0f);
+  const float aspect = float(camera.width) / float(camera.height);
+  const float sx = -l.x / l.z, sy = l.y / l.z;
+  *px = (sx / (t * aspect) + 1.0f) * 0.5f * float(camera.width);
+  *py = (1.0f - sy / t) * 0.5f * float(camera.height);
+  return true;
+}
+
+std::vector<unsigned char> tonemapRgb8(const Image& image) {
+  std::vector<float> Y;
+  Y.reserve(image.pixels.size());
+  for (const Spectrum& s : image.pixels) Y.push_back(float(photometric(s)));
+  std::vector<float> sorted = Y;
+  float k = 1.0f;
+  if (!sorted.empty()) {
+    const size_t i = size_t(0.99 * double(sorted.size() - 1));
+    std::nth_element(sorted.begin(), sorted.begin() + long(i), sorted.end());
+    if (sorted[i] > 0) k = 1.0f / sorted[i];
+  }
+  std::vector<unsigned char> rgb(image.pixels.size() * 3);
+  auto enc = [](double v) {
+    v = std::min(std::max(v, 0.0), 1.0);
+    v = v <= 0.0031308 ? 12.92 * v : 1.055 * std::pow(v, 1 / 2.4) - 0.055;
+    return (unsigned char)std::lround(v * 255.0);
+  };
+  for (size_t i = 0; i < image.pixels.size(); ++i) {
+    const RGB c = xyzToLinearSRGB(toXYZ(image.pixels[i]));
+    rgb[3 * i] = enc(c.r * k);
+    rgb[3 * i + 1] = enc(c.g * k);
+    rgb[3 * i + 2] = enc(c.b * k);
+  }
+  return rgb;
+}
+
+void drawDot(std::vector<unsigned char>& rgb, int w, int h, float x, float y, int radius, const unsigned char c[3]) {
+  const int cx = int(std::floor(x)), cy = int(std::floor(y));
+  for (int dy = -radius; dy <= radius; ++dy)
+    for (int dx = -radius; dx <= radius; ++dx) {
+      const int X = cx + dx, Y = cy + dy;
+      if (X < 0 || Y < 0 || X >= w || Y >= h || dx * dx + dy * dy > radius * radius) continue;
+      for (int i = 0; i < 3; ++i) rgb[3 * (size_t(Y) * w + X) + i] = c[i];
+    }
+}
+
+void drawLine(std::vector<unsigned char>& rgb, int w, int h, float x0, float y0, float x1, float y1,
+              const unsigned char c[3]) {
+  const float len = std::max(std::fabs(x1 - x0), std::fabs(y1 - y0));
+  if (!(len < 1e5f)) return;
+  const int n = std::max(1, int(std::ceil(len)));
+  for (int i = 0; i <= n; ++i) {
+    const float t = float(i) / float(n);
+    const int X = int(std::floor(x0 + (x1 - x0) * t)), Y = int(std::floor(y0 + (y1 - y0) * t));
+    if (X < 0 || Y < 0 || X >= w || Y >= h) continue;
+    for (int k = 0; k < 3; ++k) rgb[3 * (size_t(Y) * w + X) + k] = c[k];
+  }
+}
+
+}  // namespace smokevis

@@ -1,0 +1,214 @@
+#include <chrono>
+#include <sstream>
+
+#include "cache/cache_state.h"
+#include "core/error.h"
+
+namespace smokevis {
+
+AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed) {
+  AricSettings s;
+  s.rho = float(p.rho);
+  s.alpha_max = float(p.alpha_max_deg) * kPi / 180.0f;
+  defaultRadii(scene, p.rmin, p.rmax, &s.rmin, &s.rmax);
+  s.samples = std::max(12, p.record_samples);
+  s.direct_samples = std::max(8, p.record_samples / 4);
+  s.seed = seed;
+  return s;
+}
+
+WardSettings wardSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed, WardVariant v) {
+  WardSettings s;
+  s.variant = v;
+  s.a = float(p.a);
+  defaultRadii(scene, p.rmin, p.rmax, &s.rmin, &s.rmax);
+  s.samples = std::max(12, p.record_samples);
+  s.seed = seed;
+  return s;
+}
+
+namespace {
+void validate(const CacheParams& p) {
+  if (!(p.rho > 0) || !std::isfinite(p.rho)) throw InputError("", "rho", "must be a finite number > 0 (e.g. 0.1)");
+  if (!(p.alpha_max_deg > 0 && p.alpha_max_deg < 90))
+    throw InputError("", "alpha-max", "must be in (0, 90) degrees (e.g. 20)");
+  if (!(p.a > 0) || !std::isfinite(p.a)) throw InputError("", "a", "must be a finite number > 0 (e.g. 0.2)");
+  if (p.record_samples < 12) throw InputError("", "record-samples", "need at least 12 hemisphere samples per record");
+  if (p.rmin > 0 && p.rmax > 0 && p.rmax < p.rmin) throw InputError("", "rmax", "must be >= rmin");
+}
+
+std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {
+  std::ostringstream o;
+  o << m << ' ' << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples << ' '
+    << p.a << ' ' << seed;
+  return o.str();
+}
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, uint64_t seed) {
+  const std::string k = keyOf("aric", p, seed);
+  if (!st.aric || st.aric_key != k) {
+    st.aric = std::make_unique<AricCache>(scene, aricSettingsFor(scene, p, seed));
+    st.aric_key = k;
+  }
+  return *st.aric;
+}
+
+WardCache& wardOf(CacheState& st, const std::string& method, const Scene& scene, const CacheParams& p, uint64_t seed) {
+  const bool h = method == "hmdic";
+  auto& c = h ? st.hmdic : st.mdic;
+  auto& key = h ? st.hmdic_key : st.mdic_key;
+  const std::string k = keyOf(method, p, seed);
+  if (!c || key != k) {
+    c = std::make_unique<WardCache>(scene, wardSettingsFor(scene, p, seed, h ? WardVariant::HMDIC : WardVariant::MDIC));
+    key = k;
+  }
+  return *c;
+}
+}  // namespace
+
+MethodResult renderCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
+                          const Camera& camera, const RenderSettings& settings, const CacheParams& params,
+                          CacheState* state, const ProgressCallback& progress) {
+  validate(params);
+  std::shared_ptr<CacheState> local;
+  if (!state) {
+    local = makeCacheState();
+    state = local.get();
+  }
+  std::lock_guard<std::mutex> lock(state->mutex);
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  MethodResult r;
+  CacheRenderStats rst;
+  uint64_t fill_rays = 0, nonfinite = 0, axes_cut = 0;
+  FillStats fs;
+  double fill_s = 0;
+  size_t records = 0, bytes_per = 0, mem = 0;
+  // Progress: fill 0..0.5, render 0.5..1.
+  auto half = [&](double a) -> ProgressCallback {
+    if (!progress) return {};
+    return [&progress, a](double f) { return progress(a + 0.5 * f); };
+  };
+  if (method == "aric") {
+    AricCache& c = aricOf(*state, scene, params, settings.seed);
+    AricCreateStats cs;
+    fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, half(0.0));
+    fill_s = since(t0);
+    fill_rays = cs.rays;
+    nonfinite = cs.nonfinite;
+    axes_cut = cs.axes_cut;
+    r.image = c.render(scene, tracer, camera, settings, arena, &rst, half(0.5));
+    if (!params.records_png.empty()) c.writeRecordsPng(r.image, camera, tracer, params.records_png);
+    records = c.records().size();
+    bytes_per = sizeof(AricRecord);
+    mem = c.memoryBytes();
+  } else {
+    WardCache& c = wardOf(*state, method, scene, params, settings.seed);
+    fs = c.fillFromCamera(scene, tracer, camera, arena, &fill_rays, half(0.0));
+    fill_s = since(t0);
+    r.image = c.render(scene, tracer, camera, settings, arena, &rst, half(0.5));
+    if (!params.records_png.empty()) c.writeRecordsPng(r.image, camera, tracer, params.records_png);
+    records = c.records().size();
+    bytes_per = sizeof(WardRecord);
+    mem = c.memoryBytes();
+  }
+  r.stats = {{"method", method},
+             {"wall_seconds", since(t0)},
+             {"fill_seconds", fill_s},
+             {"render_seconds", rst.seconds},
+             {"rays", fill_rays + rst.rays},
+             {"fill_rays", fill_rays},
+             {"render_rays", rst.rays},
+             {"records", records},
+             {"records_created", fs.inserted},
+             {"records_discarded", fs.computed - fs.inserted - fs.rejected},
+             {"bytes_per_record", bytes_per},
+             {"cache_memory_bytes", mem},
+             {"render_misses", rst.misses},
+             {"nonfinite_rejected", nonfinite + fs.rejected + rst.nonfinite}};
+  if (method == "aric") r.stats["axes_cut_by_rho"] = axes_cut;
+  return r;
+}
+
+std::vector<SensorResult> irradianceCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
+                                           const std::vector<Sensor>& sensors, int samples,
+                                           const RenderSettings& settings, const CacheParams& params,
+                                           CacheState* state, nlohmann::json* stats) {
+  validate(params);
+  std::shared_ptr<CacheState> local;
+  if (!state) {
+    local = makeCacheState();
+    state = local.get();
+  }
+  std::lock_guard<std::mutex> lock(state->mutex);
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  std::vector<Vec3> P, N;
+  for (const Sensor& s : sensors) {
+    P.push_back(s.p);
+    N.push_back(normalize(s.n));
+  }
+  std::vector<SensorResult> out(sensors.size());
+  uint64_t rays = 0, nonfinite = 0;
+  size_t records = 0;
+  if (method == "aric") {
+    AricCache& c = aricOf(*state, scene, params, settings.seed);
+    AricCreateStats cs;
+    c.fillAtPoints(scene, tracer, P, N, arena, &cs);
+    rays = cs.rays;
+    nonfinite = cs.nonfinite;
+    for (size_t i = 0; i < sensors.size(); ++i) {
+      Spectrum e(0.0f);
+      if (!c.lookup(P[i], N[i], &e)) ++nonfinite;
+      out[i].irradiance = e;
+      out[i].lux = photometric(e);
+      // Standard error: the record created at the sensor (when there is one).
+      for (const AricRecord& R : c.records())
+        if (R.p == P[i] && R.n == N[i]) out[i].lux_stderr = R.E_stderr_lux;
+    }
+    records = c.records().size();
+  } else {
+    WardCache& c = wardOf(*state, method, scene, params, settings.seed);
+    c.fillAtPoints(scene, tracer, P, N, arena, &rays);
+    const PathTracer pt(scene, tracer);
+    const int nd = std::max(1, samples);
+    std::atomic<uint64_t> r2{0};
+    arena.execute([&] {
+      tbb::parallel_for(size_t(0), sensors.size(), [&](size_t i) {
+        Spectrum ind(0.0f);
+        c.lookup(P[i], N[i], &ind);
+        Sampler sampler(settings.seed);
+        uint64_t r = 0;
+        std::array<double, kSpectrumBands> acc{};
+        for (int s = 0; s < nd; ++s) {
+          sampler.startStream(hashCombine(0xd12ec7ull, i), uint32_t(s));
+          const Spectrum d = pt.directIrradiance(P[i], N[i], sampler, &r);
+          if (!d.isFinite()) continue;
+          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += d[b];
+        }
+        Spectrum e = ind;
+        for (int b = 0; b < kSpectrumBands; ++b) e[b] += float(acc[b] / nd);
+        out[i].irradiance = e;
+        out[i].lux = photometric(e);
+        r2 += r;
+      });
+    });
+    rays += r2;
+    records = c.records().size();
+  }
+  if (stats) {
+    (*stats)["method"] = method;
+    (*stats)["sensors"] = sensors.size();
+    (*stats)["records"] = records;
+    (*stats)["rays"] = rays;
+    (*stats)["nonfinite_rejected"] = nonfinite;
+    (*stats)["wall_seconds"] = since(t0);
+  }
+  return out;
+}
+
+}  // namespace smokevis

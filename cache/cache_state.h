@@ -1,0 +1,38 @@
+#pragma once
+// The per-scene persistent cache state behind render_methods.h's opaque CacheState: one cache per
+// method, rebuilt when the parameters that shape its records change (a second render of the same
+// scene with the same parameters reuses every record and only adds where the new view needs them).
+// Snapshot hooks (cache/snapshot.*) serialise the record vectors.
+#include <memory>
+#include <mutex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cache/aric_cache.h"
+#include "cache/render_methods.h"
+#include "cache/ward_cache.h"
+
+namespace smokevis {
+
+struct CacheState {
+  std::mutex mutex;  // one job at a time per scene
+  std::string aric_key, mdic_key, hmdic_key;
+  std::unique_ptr<AricCache> aric;
+  std::unique_ptr<WardCache> mdic, hmdic;
+};
+
+// The caches' render / sensor entry points (called by render_methods.cpp for aric, mdic, hmdic).
+MethodResult renderCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
+                          const Camera& camera, const RenderSettings& settings, const CacheParams& params,
+                          CacheState* state, const ProgressCallback& progress);
+std::vector<SensorResult> irradianceCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
+                                           const std::vector<Sensor>& sensors, int samples,
+                                           const RenderSettings& settings, const CacheParams& params,
+                                           CacheState* state, nlohmann::json* stats);
+
+// Settings of each cache from the user's parameters and the scene's scale.
+AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed);
+WardSettings wardSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed, WardVariant v);
+
+}  // namespace smokevis

@@ -1,0 +1,60 @@
+#pragma once
+// The Monte Carlo samples a record is built from, shared by ARIC and the Ward baselines (same
+// sampler, same sample counts, so the comparison is fair).
+//
+// Hemisphere: M x N cells (M elevation, N = 3M azimuth; Ward & Heckbert 1992, as Mitsuba 0.6), cosine
+// weighted: sin^2(theta_j) = (j + xi_1)/M, phi_k = 2 pi (k + xi_2)/N, jitter (xi_1, xi_2) from the
+// Owen-scrambled Sobol sampler (core/sampler.h) on the record's own stream. Each cell traces one
+// path for the radiance *reflected* at its first hit (PathStart::first_emission = false: emission
+// seen directly from the record is the direct part, estimated apart), unlimited bounces.
+//   E_indirect = pi / (M N) sum L_jk.
+// Direct: `direct_samples` light samples (core/light_sampler.h, NEE without MIS), each an equivalent
+// source with its visibility at the record; delta lights (point, spot, directional) get one exact
+// source each when there are at most kMaxExactDeltaLights of them.
+#include <cstdint>
+#include <vector>
+
+#include "cache/equivalent_sources.h"
+#include "core/integrator.h"
+#include "core/sampler.h"
+
+namespace smokevis {
+
+struct HemisphereSample {
+  Vec3 wi;             // world direction (unit)
+  float cos_theta = 0; // n . wi
+  float dist = kInfinity;  // to the first hit (infinity: escaped)
+  Vec3 hit_p, hit_n;   // first hit and its normal facing the record
+  Spectrum L;          // radiance reflected towards the record (no direct emission)
+  int j = 0, k = 0;    // cell (elevation, azimuth)
+};
+
+struct HemisphereGather {
+  int M = 0, N = 0;
+  std::vector<HemisphereSample> s;  // j-major: index j * N + k
+  Spectrum E;                       // indirect irradiance estimate
+  double var_lux = 0;               // variance of the per-cell photometric estimates
+  uint64_t rays = 0;
+  uint64_t nonfinite = 0;
+};
+
+constexpr int kMaxExactDeltaLights = 32;
+
+// M = max(2, round(sqrt(samples / 3))), N = 3M.
+void hemisphereResolution(int samples, int* M, int* N);
+
+// Traces the hemisphere at (p, n) with frame f (f.z = n), sampler stream `stream`.
+void gatherHemisphere(const PathTracer& pt, const Vec3& p, const Frame& f, int samples, uint64_t seed,
+                      uint64_t stream, HemisphereGather* out);
+
+// Adds the direct-light equivalent sources at (p, n) to `eq` and returns E_direct at p (visible
+// ones). *var_lux gets the variance of the mean's photometric value (0 for exact sources).
+Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, const Vec3& n, int samples,
+                      uint64_t seed, uint64_t stream, EquivalentSources* eq, double* var_lux, uint64_t* rays);
+
+// Record streams (disjoint from pixel streams, which have y < 2^31 in the high word).
+inline uint64_t recordStream(uint64_t key, uint32_t what) {
+  return hashCombine(0x5245434f52440000ull + what, key) | (1ull << 63);
+}
+
+}  // namespace smokevis

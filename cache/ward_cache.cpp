@@ -1,0 +1,285 @@
+#include "cache/ward_cache.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "cache/record_sampling.h"
+
+namespace smokevis {
+
+namespace {
+constexpr float kRelax = 1.5f;
+
+Vec3 spectralDot(const Spectrum g[3], int b) { return {g[0][b], g[1][b], g[2][b]}; }
+float photometricNorm(const Spectrum g[3]) {
+  const double x = photometric(g[0]), y = photometric(g[1]), z = photometric(g[2]);
+  return float(std::sqrt(x * x + y * y + z * z));
+}
+}  // namespace
+
+bool WardRecord::isFinite() const {
+  if (!smokevis::isFinite(p) || !E.isFinite() || !(R > 0) || !std::isfinite(R)) return false;
+  for (int i = 0; i < 3; ++i)
+    if (!gt[i].isFinite() || !gr[i].isFinite()) return false;
+  return true;
+}
+
+WardCache::WardCache(const Scene& scene, const WardSettings& s) : s_(s) {
+  Bounds3 b = scene.bounds();
+  if (b.empty()) {
+    b.expand({-1, -1, -1});
+    b.expand({1, 1, 1});
+  }
+  const float m = kRelax * s.a * s.rmax * 1.1f + 1e-3f;
+  b.lo = b.lo - Vec3{m, m, m};
+  b.hi = b.hi + Vec3{m, m, m};
+  index_.reset(b);
+}
+
+Bounds3 WardCache::boundsOf(const WardRecord& r) const {
+  const float e = kRelax * s_.a * r.R;
+  Bounds3 b;
+  b.lo = r.p - Vec3{e, e, e};
+  b.hi = r.p + Vec3{e, e, e};
+  return b;
+}
+
+bool WardCache::createRecord(const PathTracer& pt, const Vec3& p, const Vec3& n, uint64_t key, float r_floor,
+                             WardRecord* R, uint64_t* rays) const {
+  const Frame f = Frame::fromZ(n);
+  HemisphereGather g;
+  gatherHemisphere(pt, p, f, s_.samples, s_.seed, recordStream(key, 0), &g);
+  *rays += g.rays;
+  const int M = g.M, N = g.N;
+  R->p = p;
+  R->n = n;
+  R->E = g.E;
+  // Radii.
+  double inv_sum = 0;
+  float dmin = kInfinity;
+  for (const HemisphereSample& h : g.s) {
+    if (std::isfinite(h.dist)) inv_sum += 1.0 / std::max(h.dist, 1e-6f);
+    if (h.cos_theta > 0.173f) dmin = std::min(dmin, h.dist);  // ray-leak guard: elevation > 10 deg
+  }
+  R->rmin_hit = dmin;
+  float rad = s_.variant == WardVariant::MDIC ? dmin : (inv_sum > 0 ? float(double(g.s.size()) / inv_sum) : kInfinity);
+  // Gradients.
+  Spectrum gt[3], gr[3];
+  for (int i = 0; i < 3; ++i) gt[i] = gr[i] = Spectrum(0.0f);
+  auto add = [&](Spectrum* g3, const Vec3& dir, const Spectrum& v) {
+    for (int i = 0; i < 3; ++i) g3[i] += v * dir[i];
+  };
+  auto at = [&](int j, int k) -> const HemisphereSample& { return g.s[size_t(j) * N + ((k + N) % N)]; };
+  const float cells = float(M * N);
+  for (int k = 0; k < N; ++k) {
+    const float phi_c = 2.0f * kPi * (float(k) + 0.5f) / float(N);
+    const float phi_m = 2.0f * kPi * float(k) / float(N);
+    const Vec3 uk = f.fromLocal({std::cos(phi_c), std::sin(phi_c), 0});
+    const Vec3 vk = f.fromLocal({-std::sin(phi_m), std::cos(phi_m), 0});
+    for (int j = 0; j < M; ++j) {
+      const HemisphereSample& h = at(j, k);
+      const float sin_m = std::sqrt(float(j) / float(M)), sin_p = std::sqrt(float(j + 1) / float(M));
+      const float cos_m = std::sqrt(1.0f - sin_m * sin_m), cos_p = std::sqrt(std::max(0.0f, 1.0f - sin_p * sin_p));
+      const float cos_t = h.cos_theta, sin_t = std::sqrt(std::max(0.0f, 1.0f - cos_t * cos_t));
+      // Rotational: g = pi/(MN) sum L tan(theta) u(phi).
+      const Vec3 inplane = h.wi - n * cos_t;
+      add(gr, inplane * (kPi / (cells * std::max(cos_t, 1e-3f))), h.L);
+      if (j >= 1) {
+        const HemisphereSample& hm = at(j - 1, k);
+        const float r = std::min(h.dist, hm.dist);
+        if (std::isfinite(r) && r > 0)
+          add(gt, uk * (2.0f * kPi * cos_m * cos_m * sin_m / (float(N) * r)), h.L - hm.L);
+      }
+      const HemisphereSample& hk = at(j, k - 1);
+      const float r = std::min(h.dist, hk.dist);
+      if (std::isfinite(r) && r > 0 && sin_t > 1e-4f)
+        add(gt, vk * (cos_t * (cos_m - cos_p) / (sin_t * r)), h.L - hk.L);
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    R->gt[i] = gt[i];
+    R->gr[i] = Spectrum(0.0f);
+  }
+  // grad_r = n x g.
+  for (int b = 0; b < kSpectrumBands; ++b) {
+    const Vec3 gv = cross(n, spectralDot(gr, b));
+    for (int i = 0; i < 3; ++i) R->gr[i][b] = gv[i];
+  }
+  if (s_.variant == WardVariant::HMDIC) {
+    // Gradient limit (Krivanek et al. 2006): R <= E / |grad_t E|.
+    const float gn = photometricNorm(R->gt);
+    if (gn > 0) rad = std::min(rad, float(photometric(R->E)) / gn);
+  }
+  R->R = R->R0 = std::min(std::max(rad, r_floor), s_.rmax);
+  return R->isFinite();
+}
+
+bool WardCache::contribution(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w,
+                             Spectrum* e) const {
+  const Vec3 d = p - r.p;
+  const float dist = length(d);
+  const float c = dot(n, r.n);
+  if (c <= 0.0f) return false;
+  if (dot(d, n + r.n) * 0.5f < -0.05f * std::max(dist, 1e-6f)) return false;  // record in front of p
+  const float eps = dist / r.R + std::sqrt(std::max(0.0f, 1.0f - c));
+  if (!(eps < a)) return false;
+  const float wr = eps > 1e-6f ? 1.0f / eps : 1e6f;
+  const Vec3 nx = cross(r.n, n);
+  Spectrum v = r.E;
+  for (int b = 0; b < kSpectrumBands; ++b) {
+    v[b] += dot(nx, spectralDot(r.gr, b)) + dot(d, spectralDot(r.gt, b));
+    v[b] = v[b] > 0 ? v[b] : 0.0f;
+  }
+  *w = wr;
+  *e = v * wr;
+  return true;
+}
+
+bool WardCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float relax) const {
+  const float a = s_.a * relax;
+  float wsum = 0;
+  Spectrum acc(0.0f);
+  index_.forEachContaining(p, [&](uint32_t id) {
+    float w;
+    Spectrum v;
+    if (contribution(records_[id], p, n, a, &w, &v)) {
+      wsum += w;
+      acc += v;
+    }
+  });
+  if (!(wsum > 0)) return false;
+  *E = acc / wsum;
+  return true;
+}
+
+void WardCache::insert(WardRecord&& R) {
+  if (s_.variant == WardVariant::HMDIC) {
+    // Adaptive caching [reconstruction, research/literature.md 1.4]: if the existing neighbours'
+    // extrapolation at x_new (relaxed a) disagrees with the new value by more than the threshold,
+    // the illumination varies faster than the radius assumes: halve it (at most twice).
+    Spectrum ext;
+    if (lookup(R.p, R.n, &ext, 2.0f)) {
+      const double y = photometric(R.E), ye = photometric(ext);
+      const double diff = std::fabs(ye - y) / std::max(y, 1e-30);
+      if (diff > s_.adaptive_threshold) R.R *= 0.5f;
+      if (diff > 2 * s_.adaptive_threshold) R.R *= 0.5f;
+      R.R = std::max(R.R, s_.rmin);
+      R.R0 = R.R;
+    }
+    // Neighbour clamping (triangle inequality), both ways.
+    Bounds3 q;
+    const float reach = R.R + s_.rmax;
+    q.lo = R.p - Vec3{reach, reach, reach};
+    q.hi = R.p + Vec3{reach, reach, reach};
+    for (uint32_t id : index_.overlapping(q)) {
+      WardRecord& o = records_[id];
+      const float d = distance(o.p, R.p);
+      if (d >= R.R + o.R) continue;
+      R.R = std::min(R.R, o.R0 + d);
+      o.R0 = std::min(o.R0, R.R + d);
+      o.R = std::min(o.R, std::max(o.R0, s_.rmin));  // index box stays the old (larger) one
+    }
+  }
+  R.id = uint32_t(records_.size());
+  index_.insert(R.id, boundsOf(R));
+  records_.push_back(std::move(R));
+}
+
+FillStats WardCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                    tbb::task_arena& arena, uint64_t* rays_out, const ProgressCallback& progress) {
+  const PathTracer pt(scene, tracer);
+  const int W = camera.width;
+  const auto batches = coarseToFineBatches(camera.width, camera.height);
+  std::atomic<uint64_t> rays{0};
+  auto hitOf = [&](uint32_t pix) {
+    return tracePrimary(tracer, camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f));
+  };
+  auto needs = [&](uint32_t pix) {
+    ++rays;
+    const PrimaryHit h = hitOf(pix);
+    Spectrum e;
+    return h.valid && !lookup(h.hit.p, h.n, &e);
+  };
+  auto make = [&](uint32_t pix, WardRecord* R) {
+    const PrimaryHit h = hitOf(pix);
+    uint64_t r = 1;
+    const float floor = std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t)), s_.rmax);
+    const bool ok = createRecord(pt, h.hit.p, h.n, pix, floor, R, &r);
+    rays += r;
+    return ok;
+  };
+  auto still = [&](uint32_t pix) {
+    const PrimaryHit h = hitOf(pix);
+    Spectrum e;
+    return !lookup(h.hit.p, h.n, &e);
+  };
+  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, still, ins, &arena, progress);
+  *rays_out += rays;
+  return fs;
+}
+
+FillStats WardCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
+                                  const std::vector<Vec3>& n, tbb::task_arena& arena, uint64_t* rays_out) {
+  const PathTracer pt(scene, tracer);
+  std::vector<std::vector<uint32_t>> batches(1);
+  for (uint32_t i = 0; i < p.size(); ++i) batches[0].push_back(i);
+  std::atomic<uint64_t> rays{0};
+  auto needs = [&](uint32_t i) {
+    Spectrum e;
+    return !lookup(p[i], n[i], &e);
+  };
+  auto make = [&](uint32_t i, WardRecord* R) {
+    uint64_t r = 0;
+    const bool ok = createRecord(pt, p[i], n[i], (uint64_t(1) << 40) + i, s_.rmin, R, &r);
+    rays += r;
+    return ok;
+  };
+  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, needs, ins, &arena);
+  *rays_out += rays;
+  return fs;
+}
+
+Image WardCache::render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
+                        tbb::task_arena& arena, CacheRenderStats* st, const ProgressCallback& progress) const {
+  const PathTracer pt(scene, tracer);
+  const int spp = std::max(1, rs.spp);
+  const int per = std::max(1, (s_.direct_samples + spp - 1) / spp);
+  auto direct = [&](const PrimaryHit& h, Sampler& sampler, uint64_t* rays) {
+    Spectrum d(0.0f);
+    for (int i = 0; i < per; ++i) {
+      sampler.setDimension(2 + 3 * uint32_t(i));
+      d += pt.directIrradiance(h.hit.p, h.n, sampler, rays);
+    }
+    return d * (1.0f / float(per));
+  };
+  auto E = [&](const PrimaryHit& h, Sampler& sampler, uint64_t* rays, Spectrum* e) {
+    Spectrum ind;
+    if (!lookup(h.hit.p, h.n, &ind)) return false;
+    *e = ind + direct(h, sampler, rays);
+    return true;
+  };
+  auto fallback = [&](const PrimaryHit& h, Sampler& sampler, uint64_t* rays, Spectrum* e) {
+    Spectrum ind;
+    if (!lookup(h.hit.p, h.n, &ind, kRelax)) ind = Spectrum(0.0f);
+    *e = ind + direct(h, sampler, rays);
+    return true;
+  };
+  return renderFromIrradiance(scene, tracer, camera, rs, arena, E, fallback, st, progress);
+}
+
+void WardCache::writeRecordsPng(const Image& image, const Camera& camera, const RayTracer& tracer,
+                                const std::string& path) const {
+  std::vector<unsigned char> rgb = tonemapRgb8(image);
+  const unsigned char c[3] = {255, 40, 40};
+  for (const WardRecord& r : records_) {
+    float x, y;
+    if (!projectToPixel(camera, r.p, &x, &y)) continue;
+    if (!tracer.visible(camera.position, offsetRayOrigin(r.p, r.n))) continue;
+    drawDot(rgb, image.width, image.height, x, y, 1, c);
+  }
+  writePngRgb8(rgb, image.width, image.height, path);
+}
+
+}  // namespace smokevis

@@ -1,0 +1,89 @@
+// ARIC / MDIC / HMDIC rendering through renderWithMethod: deterministic for 1 and 2 threads, no
+// NaN/Inf, no shadow ray at render for ARIC, and close to the converged path tracer.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cache/aric_cache.h"
+#include "cache/cache_state.h"
+#include "cache/render_methods.h"
+#include "core/geometry.h"
+#include "tests/common/test_scenes.h"
+
+using namespace smokevis;
+using namespace smokevis::testing;
+
+namespace {
+double relRmseLuminance(const Image& a, const Image& ref) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    const double y = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
+    num += (y - r) * (y - r);
+    den += r * r;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+}  // namespace
+
+TEST(AricRender, IdenticalRecordsAndImagesForOneAndTwoThreadsNoNaN) {
+  const Scene s = smallCornellLikeBox(24, 24);
+  RayTracer tracer(s);
+  CacheParams p;
+  p.record_samples = 48;
+  for (const std::string m : {"aric", "mdic", "hmdic"}) {
+    RenderSettings r1, r2;
+    r1.threads = 1;
+    r2.threads = 2;
+    r1.spp = r2.spp = 2;
+    auto st1 = makeCacheState(), st2 = makeCacheState();
+    const MethodResult a = renderWithMethod(m, s, tracer, s.camera, r1, p, st1.get());
+    const MethodResult b = renderWithMethod(m, s, tracer, s.camera, r2, p, st2.get());
+    EXPECT_EQ(a.stats["records"], b.stats["records"]) << m;
+    EXPECT_GT(a.stats["records"].get<int>(), 0) << m;
+    ASSERT_EQ(a.image.pixels.size(), b.image.pixels.size());
+    for (size_t i = 0; i < a.image.pixels.size(); ++i) {
+      ASSERT_TRUE(a.image.pixels[i] == b.image.pixels[i]) << m << " pixel " << i;
+      ASSERT_TRUE(a.image.pixels[i].isFinite()) << m << " pixel " << i;
+    }
+    EXPECT_EQ(a.stats["nonfinite_rejected"].get<int>(), 0) << m;
+    if (m == "aric") {
+      for (const AricRecord& R : st1->aric->records()) EXPECT_TRUE(R.isFinite());
+      const auto& ra = st1->aric->records();
+      const auto& rb = st2->aric->records();
+      ASSERT_EQ(ra.size(), rb.size());
+      for (size_t i = 0; i < ra.size(); ++i) {
+        EXPECT_TRUE(ra[i].p == rb[i].p && ra[i].E == rb[i].E && ra[i].G2[3] == rb[i].G2[3]) << i;
+        for (int k = 0; k < kAricAxes; ++k) EXPECT_EQ(ra[i].len[k], rb[i].len[k]);
+      }
+      // Rendering from the records casts one camera ray per sample and nothing else.
+      EXPECT_EQ(a.stats["render_rays"].get<uint64_t>(), uint64_t(24 * 24 * 2));
+    }
+    // A second render reuses the records (same view: nothing new). Not for HMDIC: its neighbour
+    // clamping shrinks radii after the fact, so a second pass finds a few uncovered points.
+    if (m != "hmdic") {
+      const MethodResult again = renderWithMethod(m, s, tracer, s.camera, r1, p, st1.get());
+      EXPECT_EQ(again.stats["records_created"].get<int>(), 0) << m;
+    }
+  }
+}
+
+TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
+  const Scene s = smallCornellLikeBox(32, 32);
+  RayTracer tracer(s);
+  RenderSettings rs;
+  rs.spp = 512;
+  const MethodResult ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{});
+  rs.spp = 4;  // antialiased like the reference (hard edges at pixel centres would count as error)
+  double prev = 1e30;
+  for (double rho : {0.4, 0.05}) {
+    CacheParams p;
+    p.record_samples = 256;
+    p.rho = rho;
+    const MethodResult a = renderWithMethod("aric", s, tracer, s.camera, rs, p);
+    const double e = relRmseLuminance(a.image, ref.image);
+    std::printf("rho %.2f: records %d relRMSE %.4f\n", rho, a.stats["records"].get<int>(), e);
+    EXPECT_LT(e, prev) << "smaller rho must lower the error";
+    EXPECT_LT(e, 0.15) << "ARIC luminance relRMSE vs pt at rho " << rho;
+    prev = e;
+  }
+}
