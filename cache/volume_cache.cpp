@@ -1,0 +1,802 @@
+#include "cache/volume_cache.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+
+#include <tbb/parallel_for.h>
+
+#include "core/sampler.h"
+
+namespace smokevis {
+
+namespace {
+
+float luminanceOf(const Spectrum& s) { return float(photometric(s)); }
+
+Vec3 uniformSphere(float u1, float u2) {
+  const float z = 1.0f - 2.0f * u1;
+  const float r = std::sqrt(std::max(0.0f, 1.0f - z * z));
+  const float phi = 2.0f * kPi * u2;
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
+
+Spectrum tauDet(const MediaList& media, const Vec3& a, const Vec3& b, float time) {
+  if (media.empty()) return Spectrum(1.0f);
+  return exp(opticalDepth(media, a, b, time) * -1.0f);
+}
+
+// Unit normal of the emitting triangle of area light `l` nearest to point y (on the light).
+Vec3 emitterNormal(const Scene& scene, const Light& l, const Vec3& y, const Vec3& towards) {
+  float best = kInfinity;
+  Vec3 n(0, 0, 1);
+  const uint32_t end = l.tri_begin + std::min<uint32_t>(l.tri_count, 4096);
+  for (uint32_t t = l.tri_begin; t < end; ++t) {
+    const Vec3 g = normalize(scene.mesh.geometricNormal(t));
+    const float d = std::fabs(dot(g, y - scene.mesh.positions[scene.mesh.triangles[t].v[0]]));
+    if (d < best) {
+      best = d;
+      n = g;
+    }
+  }
+  return dot(n, towards - y) >= 0 ? n : -n;
+}
+
+// Equivalent source with what its evaluation needs.
+struct EqSource {
+  VolumeSource s;
+  Vec3 normal;          // Lambertian emitter normal (area light samples); zero = isotropic
+  Vec3 target;          // shadow-ray end (direct sources); directional: far point along pos
+  float far = 0;        // directional: distance to `target`
+  bool visibility = false;  // test V at P
+};
+
+struct SourceSet {
+  std::vector<EqSource> src;
+  Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
+  Spectrum evaluate(const Scene& scene, const RayTracer& tracer, const MediaList& media, float time, const Vec3& P,
+                    uint64_t* rays) const {
+    Spectrum phi = frozen;
+    for (const EqSource& e : src) {
+      if (e.s.directional) {
+        const Vec3 far = P + e.s.pos * e.far;
+        if (e.visibility) {
+          ++*rays;
+          if (!tracer.visible(P, far)) continue;
+        }
+        phi += e.s.I * tauDet(media, P, far, time);
+        continue;
+      }
+      const Vec3 d = e.s.pos - P;
+      const float r2 = dot(d, d);
+      if (!(r2 > 1e-12f)) continue;
+      const float r = std::sqrt(r2);
+      float g = 1.0f / r2;
+      Spectrum I = e.s.I;
+      if (e.s.light >= 0 && e.normal.x == 0 && e.normal.y == 0 && e.normal.z == 0) {
+        const Light& l = scene.lights[e.s.light];
+        if (l.kind == LightKind::Point || l.kind == LightKind::Spot) I = I * intensityToward(l, d * (-1.0f / r));
+      } else if (e.normal.x != 0 || e.normal.y != 0 || e.normal.z != 0) {
+        const float c = dot(e.normal, d * (-1.0f / r));
+        if (c <= 0) continue;
+        g *= c;
+      }
+      if (e.visibility) {
+        ++*rays;
+        if (!tracer.visible(P, e.target)) continue;
+      }
+      phi += I * tauDet(media, P, e.s.pos, time) * g;
+    }
+    return phi;
+  }
+};
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------------------
+VolumePathTracer::VolumePathTracer(const Scene& scene, const RayTracer& tracer, float time)
+    : scene_(scene), tracer_(tracer), lights_(scene), time_(time) {}
+
+Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, FirstEvent* first,
+                              uint64_t* rays) const {
+  const MediaList& media = scene_.media;
+  Spectrum L(0.0f), beta(1.0f);
+  if (first) first->kind = FirstEvent::None;
+  float phase_pdf = 0;  // > 0: the ray was phase-sampled at a medium vertex (MIS with its NEE)
+  for (int depth = 0;; ++depth) {
+    SurfaceHit h;
+    ray.tmax = kInfinity;
+    const bool hit = tracer_.intersect(ray, &h);
+    ++*rays;
+    const float tmax = hit ? h.t : kInfinity;
+    MediumEvent ev;
+    if (!media.empty()) {
+      Spectrum Lm(0.0f);
+      ev = sampleFreeFlight(media, ray, tmax, time_, rng, beta, Lm);
+      if (depth > 0 || first_emission) L += Lm;  // volume emission (counted like surface emission)
+    }
+    if (ev.kind == MediumEvent::Absorbed) break;
+    if (ev.kind == MediumEvent::Scattered) {
+      if (depth == 0 && first) {
+        first->kind = FirstEvent::Medium;
+        first->p = ev.p;
+        first->t = ev.t;
+      }
+      const float g = ev.medium ? ev.medium->g() : 0.0f;
+      LightSample ls;
+      if (lights_.sample(ev.p, Vec3(0, 0, 0), rng.uniform(), Vec2{rng.uniform(), rng.uniform()}, &ls)) {
+        ++*rays;
+        if (tracer_.visible(ev.p, ls.target)) {
+          const float ph = g == 0.0f ? kInv4Pi : henyeyGreenstein(dot(ray.d, ls.wi), g);
+          // power heuristic against phase sampling for area lights (a scattering vertex next to
+          // an emitter gives light sampling alone an infinite variance: 1/d^4 over the wall)
+          const float wl = ls.delta ? 1.0f : powerHeuristic(ls.pdf, ph);
+          L += beta * ls.E * transmittance(media, ev.p, ls.target, time_, rng) * (ph * wl);
+        }
+      }
+      Vec3 w;
+      if (g == 0.0f) {
+        w = uniformSphere(rng.uniform(), rng.uniform());
+        phase_pdf = kInv4Pi;
+      } else {
+        w = sampleHenyeyGreenstein(ray.d, g, rng.uniform(), rng.uniform(), &phase_pdf);
+      }
+      ray = Ray{ev.p, w, kInfinity};
+    } else {
+      if (!hit) break;
+      const Vec3 n = dot(h.ng, ray.d) < 0 ? h.ng : -h.ng;
+      if (depth == 0 && first) {
+        first->kind = FirstEvent::Surface;
+        first->p = h.p;
+        first->n = n;
+        first->t = h.t;
+      }
+      if (h.light >= 0 && depth > 0 && phase_pdf > 0) {
+        const float pl = lights_.pdfSolidAngle(h.tri, h.t, std::fabs(dot(h.ng, ray.d)));
+        L += beta * areaRadiance(scene_.lights[h.light], h.ng, ray.d * -1.0f) * powerHeuristic(phase_pdf, pl);
+      }
+      phase_pdf = 0;
+      if (h.light >= 0 && depth == 0) {
+        const Spectrum Le = beta * areaRadiance(scene_.lights[h.light], h.ng, ray.d * -1.0f);
+        if (first_emission) L += Le;
+        if (first) {
+          first->Le = Le;
+          first->tri = h.tri;
+          first->cos_l = std::fabs(dot(h.ng, ray.d));
+        }
+      }
+      const Spectrum& rho = scene_.materials[h.material].reflectance;
+      if (rho.isBlack()) break;
+      LightSample ls;
+      if (lights_.sample(h.p, n, rng.uniform(), Vec2{rng.uniform(), rng.uniform()}, &ls)) {
+        const Vec3 o = offsetRayOrigin(h.p, n);
+        ++*rays;
+        if (tracer_.visible(o, ls.target)) L += beta * rho * ls.E * transmittance(media, o, ls.target, time_, rng) * kInvPi;
+      }
+      const Vec3 wl = sampleCosineHemisphere(Vec2{rng.uniform(), rng.uniform()});
+      const Vec3 w = Frame::fromZ(n).fromLocal(wl);
+      beta *= rho;
+      ray = Ray{offsetRayOrigin(h.p, n), w, kInfinity};
+    }
+    if (depth >= 1) {
+      const float q = std::min(beta.maxValue(), 0.99f);
+      if (!(q > 0) || rng.uniform() >= q) break;
+      beta /= q;
+    }
+  }
+  return L;
+}
+
+Image renderVolumePathTraced(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                             const RenderSettings& settings, RenderStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const VolumePathTracer vpt(scene, tracer, settings.time);
+  const int W = camera.width, H = camera.height, spp = std::max(1, settings.spp);
+  Image img(W, H);
+  std::atomic<uint64_t> rays{0}, rejected{0};
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  arena.execute([&] {
+    tbb::parallel_for(0, H, [&](int y) {
+      uint64_t r = 0, rej = 0;
+      for (int x = 0; x < W; ++x) {
+        std::array<double, kSpectrumBands> acc{};
+        for (int s = 0; s < spp; ++s) {
+          TrackingRng rng(hashCombine(hashCombine(settings.seed, Sampler::pixelStream(x, y)), uint64_t(s)), 7);
+          const Ray ray = camera.generateRay(float(x) + rng.uniform(), float(y) + rng.uniform());
+          const Spectrum L = vpt.Li(ray, rng, true, nullptr, &r);
+          if (!L.isFinite()) {
+            ++rej;
+            continue;
+          }
+          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
+        }
+        for (int b = 0; b < kSpectrumBands; ++b) img.at(x, y)[b] = float(acc[b] / spp);
+      }
+      rays += r;
+      rejected += rej;
+    });
+  });
+  if (stats) {
+    stats->rays = rays;
+    stats->nonfinite_rejected = rejected;
+    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return img;
+}
+
+// ------------------------------------------------------------------------------------------------
+VolumeCache::VolumeCache(const Scene& scene, const RayTracer& tracer, const VolumeCacheParams& params)
+    : scene_(scene), tracer_(tracer), params_(params), vpt_(scene, tracer, params.time) {
+  const Bounds3 b = scene.bounds();
+  Bounds3 all = b;
+  for (const auto& m : scene.media) all.expand(m->bounds());
+  const Vec3 d = all.empty() ? Vec3(1, 1, 1) : all.diagonal();
+  extent_ = std::max({d.x, d.y, d.z, 1e-3f});
+  rmin_ = params.rmin > 0 ? params.rmin : 0.005f * extent_;
+  rmax_ = params.rmax > 0 ? params.rmax : 0.32f * extent_;
+}
+
+void VolumeCache::coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma_t) const {
+  *sigma_s = Spectrum(0.0f);
+  *sigma_t = Spectrum(0.0f);
+  for (const auto& m : scene_.media) {
+    if (!m->inside(p)) continue;
+    const MediumProperties mp = m->properties(p, params_.time);
+    *sigma_s += mp.sigma_s;
+    *sigma_t += mp.sigmaT();
+  }
+}
+
+bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays) const {
+  const MediaList& media = scene_.media;
+  const float time = params_.time;
+  TrackingRng rng(hashCombine(params_.seed ^ 0x564f4c5245434fULL, key), 3);
+  SourceSet set;
+  VolumeRecord R;
+  R.p = x;
+  Spectrum phi_direct(0.0f), phi_ind(0.0f);
+  double lum_sum = 0, lum_sq = 0;
+  int nsamp = 0;
+  const int N = std::max(2, params_.record_samples);
+  const int nz = std::max(1, int(std::lround(std::sqrt(N / 2.0)))), nphi = std::max(2, N / nz);
+  const int nsphere = nz * nphi;
+  // Direct sources.
+  const LightSampler& ls_ = vpt_.lights();
+  const int M = ls_.empty() ? 0 : std::max(1, params_.direct_samples);
+  for (int i = 0; i < M; ++i) {
+    const float us = (float(i) + rng.uniform()) / float(M);
+    LightSample ls;
+    if (!ls_.sample(x, Vec3(0, 0, 0), us, Vec2{rng.uniform(), rng.uniform()}, &ls)) continue;
+    const Light& l = scene_.lights[ls.light];
+    EqSource e;
+    e.s.kind = VolumeSourceKind::Direct;
+    e.s.light = ls.light;
+    e.visibility = true;
+    e.target = ls.target;
+    if (l.kind == LightKind::Directional) {
+      e.s.directional = true;
+      e.s.pos = ls.wi;
+      e.far = distance(x, ls.target);
+      e.s.I = ls.E / float(M);
+    } else if (ls.delta) {
+      e.s.pos = l.position;
+      e.s.I = Spectrum(float(1.0 / (double(M) * ls_.lightPmf(ls.light))));
+    } else {
+      e.s.pos = ls.target;
+      e.normal = emitterNormal(scene_, l, ls.target, x);
+      const float c = dot(e.normal, ls.wi * -1.0f);
+      if (!(c > 1e-6f)) continue;
+      // balance heuristic against the sphere directions (pdf 1/4pi each, N of them)
+      const float wl = float(M) * ls.pdf / (float(M) * ls.pdf + float(nsphere) * kInv4Pi);
+      e.s.I = ls.E * (wl * ls.distance * ls.distance / (c * float(M)));
+    }
+    set.src.push_back(e);
+  }
+  // Direct fluence at x from the sources themselves (same V tau as the fit uses).
+  phi_direct = set.evaluate(scene_, tracer_, media, time, x, rays);
+  // Indirect sources: stratified sphere directions.
+  const int n = nsphere;
+  const float w4pi = 4.0f * kPi / float(n);
+  float min_hit[kVolumeAxes];
+  for (float& m : min_hit) m = kInfinity;
+  double inv_sum = 0;
+  int hits = 0;
+  float min_any = kInfinity;
+  for (int j = 0; j < nz; ++j)
+    for (int k = 0; k < nphi; ++k) {
+      const Vec3 w = uniformSphere((float(j) + rng.uniform()) / float(nz), (float(k) + rng.uniform()) / float(nphi));
+      FirstEvent fe;
+      TrackingRng prng(hashCombine(hashCombine(params_.seed, key), uint64_t(j * nphi + k)), 5);
+      const Spectrum L = vpt_.Li(Ray{x, w, kInfinity}, prng, false, &fe, rays);
+      if (!L.isFinite()) return false;
+      const float y = luminanceOf(L) * w4pi;
+      lum_sum += y;
+      lum_sq += double(y) * y;
+      ++nsamp;
+      phi_ind += L * w4pi;
+      if (fe.kind == FirstEvent::Surface) {
+        // geometric axis limits: nearest axis of this direction
+        int best = 0;
+        float bd = -2;
+        for (int a = 0; a < kVolumeAxes; ++a) {
+          const float c = dot(volumeAxis(a), w);
+          if (c > bd) {
+            bd = c;
+            best = a;
+          }
+        }
+        min_hit[best] = std::min(min_hit[best], fe.t);
+        min_any = std::min(min_any, fe.t);
+        inv_sum += 1.0 / std::max(fe.t, 1e-4f);
+        ++hits;
+      }
+      if (fe.kind == FirstEvent::Surface && !fe.Le.isBlack() && fe.cos_l > 1e-6f) {
+        // emitter seen directly: MIS-weighted direct (Lambertian) source at the hit
+        const float pl = ls_.pdfSolidAngle(fe.tri, fe.t, fe.cos_l);
+        const float wb = float(n) * kInv4Pi / (float(n) * kInv4Pi + float(M) * pl);
+        const Spectrum c = fe.Le * (w4pi * wb);
+        phi_direct += c;
+        EqSource e;
+        e.s.kind = VolumeSourceKind::Direct;
+        e.s.light = -2;  // Lambertian emitter point, no light-profile re-evaluation
+        e.normal = fe.n;
+        e.s.pos = offsetRayOrigin(fe.p, fe.n);
+        e.target = e.s.pos;
+        e.visibility = true;
+        const Spectrum tau = tauDet(media, x, e.s.pos, time);
+        Spectrum I = c * (fe.t * fe.t / fe.cos_l);
+        for (int b = 0; b < kSpectrumBands; ++b) I[b] = tau[b] > 1e-20f ? I[b] / tau[b] : 0.0f;
+        e.s.I = I;
+        set.src.push_back(e);
+      }
+      if (fe.kind == FirstEvent::None || L.isBlack()) continue;
+      EqSource e;
+      e.s.kind = fe.kind == FirstEvent::Surface ? VolumeSourceKind::SurfaceIndirect : VolumeSourceKind::VolumeIndirect;
+      if (e.s.kind == VolumeSourceKind::VolumeIndirect && !params_.volume_source_gradients) {
+        set.frozen += L * w4pi;
+        continue;
+      }
+      e.s.pos = fe.kind == FirstEvent::Surface ? offsetRayOrigin(fe.p, fe.n) : fe.p;
+      const Spectrum tau = tauDet(media, x, e.s.pos, time);
+      const float d2 = lengthSquared(e.s.pos - x);
+      Spectrum I = L * (w4pi * d2);
+      for (int b = 0; b < kSpectrumBands; ++b) I[b] = tau[b] > 1e-20f ? I[b] / tau[b] : 0.0f;
+      e.s.I = I;
+      set.src.push_back(e);
+    }
+  R.phi = phi_direct + phi_ind;
+  {
+    const double mean = lum_sum / std::max(nsamp, 1);
+    const double var = std::max(0.0, lum_sq / std::max(nsamp, 1) - mean * mean) / std::max(nsamp - 1, 1);
+    const double tot = luminanceOf(R.phi);
+    R.phi_stderr_rel = tot > 0 ? float(std::sqrt(var) * nsamp / tot) : 0.0f;
+  }
+  // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it.
+  float init[kVolumeAxes];
+  for (int a = 0; a < kVolumeAxes; ++a) {
+    SurfaceHit h;
+    float l = rmax_;
+    ++*rays;
+    if (tracer_.intersect(Ray{x, volumeAxis(a), rmax_}, &h)) l = std::min(l, h.t);
+    l = std::min(l, min_hit[a]);
+    init[a] = std::clamp(l, rmin_, rmax_);
+  }
+  float sphere_r = rmax_;
+  if (params_.zone == VolumeCacheParams::Zone::SphereMin) sphere_r = std::min(min_any, rmax_);
+  if (params_.zone == VolumeCacheParams::Zone::SphereHarmonic && hits > 0)
+    sphere_r = std::min(float(hits / inv_sum), rmax_);
+  sphere_r = std::clamp(sphere_r, rmin_, rmax_);
+  VolumeFitParams fp;
+  fp.rho = params_.zone == VolumeCacheParams::Zone::Adaptive ? params_.rho : 0.0f;
+  fp.samples = params_.fit_samples;
+  fp.min_length = rmin_;
+  fp.medium_variation = params_.zone == VolumeCacheParams::Zone::Adaptive ? params_.medium_variation : 0.0f;
+  Spectrum ss0, st0;
+  coefficients(x, &ss0, &st0);
+  const float sig0 = luminanceOf(st0) / std::max(luminanceOf(Spectrum(1.0f)), 1e-30f);
+  (void)sig0;
+  const float ynorm = 1.0f / luminanceOf(Spectrum(1.0f));
+  for (int a = 0; a < kVolumeAxes; ++a) {
+    const Vec3 ax = volumeAxis(a);
+    const float L0 = params_.zone == VolumeCacheParams::Zone::Adaptive ? init[a] : sphere_r;
+    const VolumeAxisFit f = fitVolumeAxis(
+        R.phi, L0, fp, [&](float D) { return set.evaluate(scene_, tracer_, media, time, x + ax * D, rays); },
+        [&](float D) {
+          Spectrum ss, st;
+          coefficients(x + ax * D, &ss, &st);
+          return luminanceOf(st) * ynorm;
+        });
+    R.len[a] = params_.zone == VolumeCacheParams::Zone::Adaptive ? f.length : sphere_r;
+    R.G1[a] = f.G1;
+    R.G2[a] = f.G2;
+  }
+  R.spherical = params_.zone != VolumeCacheParams::Zone::Adaptive;
+  if (!R.isFinite()) return false;
+  *out = R;
+  return true;
+}
+
+void VolumeCache::insert(VolumeRecord r) {
+  r.id = uint32_t(records_.size());
+  boxes_.push_back(r.bounds());
+  records_.push_back(r);
+}
+
+std::vector<uint32_t> VolumeCache::candidates(const Ray& ray, float t0, float t1, float grow) const {
+  std::vector<uint32_t> c;
+  Ray r = ray;
+  r.tmax = t1;
+  for (uint32_t i = 0; i < boxes_.size(); ++i) {
+    float a, b;
+    Bounds3 bx = boxes_[i];
+    if (grow != 1.0f) {
+      const Vec3 p = records_[i].p;
+      bx.lo = p + (bx.lo - p) * grow;
+      bx.hi = p + (bx.hi - p) * grow;
+    }
+    if (bx.intersect(r, &a, &b) && b >= t0) c.push_back(i);
+  }
+  return c;
+}
+
+bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, Spectrum* phi, bool relaxed,
+                              bool* relaxed_used) const {
+  float wsum = 0;
+  Spectrum acc(0.0f);
+  for (uint32_t i : cand) {
+    if (!boxes_[i].contains(p)) continue;
+    float w;
+    Spectrum wv;
+    if (volumeContribution(records_[i], p, &w, &wv)) {
+      wsum += w;
+      acc += wv;
+    }
+  }
+  if (wsum > 0) {
+    *phi = acc / wsum;
+    return true;
+  }
+  if (!relaxed) return false;
+  // Second try ([choice], as the surface cache's zone_scale): zones grown x2; the value is the
+  // record's model at the zone boundary in P's direction (continuous with the zone, no quadratic
+  // extrapolation beyond the fitted length).
+  for (uint32_t i : cand) {
+    const VolumeRecord& R = records_[i];
+    const VolumeZoneLocation loc = locate(R, R.p + (p - R.p) * 0.5f);
+    if (!loc.inside()) continue;
+    const float w = loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f;
+    const Vec3 d = p - R.p;
+    const float r = length(d);
+    const float rb = std::min(r, 0.999f * loc.rpp);
+    wsum += w;
+    acc += volumeExtrapolate(R, r > 0 ? R.p + d * (rb / r) : R.p) * w;
+  }
+  if (!(wsum > 0)) return false;
+  *phi = acc / wsum;
+  if (relaxed_used) *relaxed_used = true;
+  return true;
+}
+
+bool VolumeCache::fluence(const Vec3& p, Spectrum* phi) const {
+  std::vector<uint32_t> all;
+  for (uint32_t i = 0; i < boxes_.size(); ++i)
+    if (boxes_[i].contains(p)) all.push_back(i);
+  return fluenceFrom(all, p, phi);
+}
+
+VolumeCache::Segment VolumeCache::mediumSegment(const Ray& ray, float tmax) const {
+  Segment s;
+  s.t0 = kInfinity;
+  s.t1 = 0;
+  float a[Medium::kMaxIntervals], b[Medium::kMaxIntervals];
+  for (const auto& m : scene_.media) {
+    const int n = m->regionIntervals(ray, tmax, a, b);
+    for (int i = 0; i < n; ++i) {
+      s.t0 = std::min(s.t0, a[i]);
+      s.t1 = std::max(s.t1, std::min(b[i], tmax));
+    }
+  }
+  s.valid = s.t1 > s.t0;
+  return s;
+}
+
+Spectrum VolumeCache::probe(const Vec3& p, TrackingRng& rng, uint64_t* rays) const {
+  const LightSampler& L = vpt_.lights();
+  if (L.empty()) return Spectrum(0.0f);
+  Spectrum acc(0.0f);
+  const int n = std::max(1, params_.probe_samples);
+  for (int i = 0; i < n; ++i) {
+    LightSample ls;
+    if (!L.sample(p, Vec3(0, 0, 0), (float(i) + rng.uniform()) / float(n), Vec2{rng.uniform(), rng.uniform()}, &ls))
+      continue;
+    ++*rays;
+    if (!tracer_.visible(p, ls.target)) continue;
+    acc += ls.E * tauDet(scene_.media, p, ls.target, params_.time);
+  }
+  return acc / float(n);
+}
+
+bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skipped, uint64_t* rays) const {
+  *skipped = false;
+  Ray ray = ray_in;
+  SurfaceHit h;
+  ++*rays;
+  const float tmax = tracer_.intersect(ray, &h) ? h.t : kInfinity;
+  const Segment seg = mediumSegment(ray, tmax);
+  if (!seg.valid || !std::isfinite(seg.t1)) {
+    *skipped = true;
+    return false;
+  }
+  const int K = std::max(4, params_.fill_steps);
+  const float dt = (seg.t1 - seg.t0) / float(K);
+  const float ynorm = 1.0f / luminanceOf(Spectrum(1.0f));
+  std::vector<float> w(K), c(K);
+  std::vector<uint8_t> cov(K, 0);
+  std::vector<Vec3> pts(K);
+  Spectrum T(1.0f);
+  double wsum = 0;
+  for (int j = 0; j < K; ++j) {
+    const float t = seg.t0 + (float(j) + 0.5f) * dt;
+    pts[j] = ray.at(t);
+    Spectrum ss, st;
+    coefficients(pts[j], &ss, &st);
+    const Spectrum Th = T * exp(st * (-0.5f * dt));
+    w[j] = luminanceOf(Th * ss * dt) * ynorm;
+    wsum += w[j];
+    T *= exp(st * -dt);
+  }
+  if (!(wsum > 1e-6)) {  // empty, black (no scattering) or fully occluded medium
+    *skipped = true;
+    return false;
+  }
+  const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1);
+  float t0[8], t1[8];
+  for (uint32_t i : cand) {
+    const int n = zoneIntervals(records_[i], ray, seg.t0, seg.t1, t0, t1, 8);
+    for (int q = 0; q < n; ++q) {
+      const int j0 = std::max(0, int(std::ceil((t0[q] - seg.t0) / dt - 0.5f)));
+      const int j1 = std::min(K - 1, int(std::floor((t1[q] - seg.t0) / dt - 0.5f)));
+      for (int j = j0; j <= j1; ++j) cov[j] = 1;
+    }
+  }
+  double mean_rec = 0;
+  for (const auto& r : records_) mean_rec += luminanceOf(r.phi);
+  if (!records_.empty()) mean_rec /= double(records_.size());
+  TrackingRng rng(hashCombine(params_.seed ^ 0x50524f4245ULL, key), 9);
+  double total = 0, unc = 0;
+  for (int j = 0; j < K; ++j) {
+    if (w[j] <= 0) {
+      c[j] = 0;
+      continue;
+    }
+    float I = 0;
+    Spectrum phi;
+    if (cov[j] && fluenceFrom(cand, pts[j], &phi))
+      I = luminanceOf(phi);
+    else {
+      cov[j] = 0;
+      I = std::max(float(luminanceOf(probe(pts[j], rng, rays))), float(0.1 * mean_rec));
+    }
+    c[j] = w[j] * I;
+    total += c[j];
+    if (!cov[j]) unc += c[j];
+  }
+  // Nothing is known to light this segment (probe and neighbouring records give 0): only the very
+  // first record is placed on such evidence, so an unlit medium gets at most a round of records.
+  if (!(total > 0) && !records_.empty()) return false;
+  bool any_unc = false;
+  for (int j = 0; j < K; ++j) any_unc |= !cov[j] && w[j] > 0;
+  if (!any_unc) return false;
+  const double share = total > 0 ? unc / total : 1.0;
+  if (share < params_.chi) return false;
+  // Most important uncovered interval, then its step of highest expected contribution.
+  double best_sum = -1;
+  int best_j = -1;
+  for (int j = 0; j < K;) {
+    if (cov[j] || w[j] <= 0) {
+      ++j;
+      continue;
+    }
+    double s = 0;
+    int arg = j;
+    int e = j;
+    for (; e < K && !cov[e] && w[e] > 0; ++e) {
+      s += c[e] + (total > 0 ? 0.0 : w[e]);
+      if (c[e] > c[arg] || (total <= 0 && w[e] > w[arg])) arg = e;
+    }
+    if (s > best_sum) {
+      best_sum = s;
+      best_j = arg;
+    }
+    j = e;
+  }
+  if (best_j < 0) return false;
+  *pos = pts[best_j];
+  return true;
+}
+
+void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCacheStats* st) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (scene_.media.empty()) return;
+  const int W = camera.width, H = camera.height;
+  const int finest = std::max(1, params_.fill_stride);
+  std::vector<std::vector<uint32_t>> batches;
+  std::vector<uint8_t> seen(size_t(W) * H, 0);
+  for (int stride = std::max(finest, 16); stride >= finest; stride /= 2) {
+    for (int q = 0; q < 4; ++q) {
+      std::vector<uint32_t> b;
+      for (int y = (q / 2) * stride / 2 % std::max(stride, 1); y < H; y += stride)
+        for (int x = (q % 2) * stride / 2 % std::max(stride, 1); x < W; x += stride) {
+          const uint32_t id = uint32_t(y) * W + x;
+          if (!seen[id]) {
+            seen[id] = 1;
+            b.push_back(id);
+          }
+        }
+      if (!b.empty()) batches.push_back(std::move(b));
+    }
+    if (stride == 1) break;
+  }
+  std::atomic<uint64_t> rays{0}, skipped{0}, segs{0};
+  for (const auto& batch : batches) {
+    std::vector<uint8_t> active(batch.size(), 1);
+    for (int round = 0; round < std::max(1, params_.max_rounds); ++round) {
+      std::vector<Vec3> pos(batch.size());
+      std::vector<uint8_t> want(batch.size(), 0);
+      arena.execute([&] {
+        tbb::parallel_for(size_t(0), batch.size(), [&](size_t i) {
+          if (!active[i]) return;
+          const uint32_t id = batch[i];
+          const Ray ray = camera.generateRay(float(id % W) + 0.5f, float(id / W) + 0.5f);
+          uint64_t r = 0;
+          bool sk = false;
+          want[i] = propose(ray, id, &pos[i], &sk, &r) ? 1 : 0;
+          if (round == 0) {
+            ++segs;
+            if (sk) ++skipped;
+          }
+          if (!want[i]) active[i] = 0;
+          rays += r;
+        });
+      });
+      std::vector<uint32_t> todo;
+      for (size_t i = 0; i < batch.size(); ++i)
+        if (want[i]) todo.push_back(uint32_t(i));
+      if (todo.empty()) break;
+      std::vector<VolumeRecord> recs(todo.size());
+      std::vector<uint8_t> ok(todo.size(), 0);
+      const uint64_t round_key = uint64_t(records_.size()) << 32;
+      arena.execute([&] {
+        tbb::parallel_for(size_t(0), todo.size(), [&](size_t j) {
+          uint64_t r = 0;
+          ok[j] = computeRecord(pos[todo[j]], hashCombine(round_key, batch[todo[j]]), &recs[j], &r) ? 1 : 0;
+          rays += r;
+        });
+      });
+      const size_t before = records_.size();
+      for (size_t j = 0; j < todo.size(); ++j) {
+        if (st) ++st->computed;
+        if (!ok[j]) {
+          if (st) ++st->rejected_nonfinite;
+          continue;
+        }
+        // dropped if a record kept earlier in this round already covers its position
+        bool covered = false;
+        for (size_t q = before; q < records_.size() && !covered; ++q) {
+          float w;
+          Spectrum wv;
+          covered = volumeContribution(records_[q], recs[j].p, &w, &wv);
+        }
+        if (!covered) insert(recs[j]);
+      }
+    }
+  }
+  if (st) {
+    st->records = records_.size();
+    st->rays += rays;
+    st->segments += segs;
+    st->segments_skipped += skipped;
+    st->memory_bytes = memoryBytes();
+    st->fill_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  }
+}
+
+Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, tbb::task_arena& arena,
+                          const SurfaceTermFn& surface, VolumeCacheStats* st) const {
+  const auto t_start = std::chrono::steady_clock::now();
+  const int W = camera.width, H = camera.height, spp = std::max(1, settings.spp);
+  const float step = params_.render_step > 0 ? params_.render_step : extent_ / 200.0f;
+  Image img(W, H);
+  std::atomic<uint64_t> rays{0}, misses{0}, rejected{0}, relaxed_total{0}, points_total{0};
+  auto defaultSurface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng& rng, uint64_t* r) {
+    Spectrum L(0.0f);
+    if (h.light >= 0) L += areaRadiance(scene_.lights[h.light], h.ng, wo);
+    const Spectrum& rho = scene_.materials[h.material].reflectance;
+    if (rho.isBlack()) return L;
+    // one irradiance sample: NEE + cosine-sampled path (reflected light only)
+    LightSample ls;
+    Spectrum E(0.0f);
+    if (vpt_.lights().sample(h.p, n, rng.uniform(), Vec2{rng.uniform(), rng.uniform()}, &ls)) {
+      const Vec3 o = offsetRayOrigin(h.p, n);
+      ++*r;
+      if (tracer_.visible(o, ls.target)) E += ls.E * transmittance(scene_.media, o, ls.target, params_.time, rng);
+    }
+    const Vec3 w = Frame::fromZ(n).fromLocal(sampleCosineHemisphere(Vec2{rng.uniform(), rng.uniform()}));
+    E += vpt_.Li(Ray{offsetRayOrigin(h.p, n), w, kInfinity}, rng, false, nullptr, r) * kPi;
+    return L + rho * E * kInvPi;
+  };
+  arena.execute([&] {
+    tbb::parallel_for(0, H, [&](int y) {
+      uint64_t r = 0, miss = 0, rej = 0, relaxed_n = 0, points_n = 0;
+      for (int x = 0; x < W; ++x) {
+        std::array<double, kSpectrumBands> acc{};
+        for (int s = 0; s < spp; ++s) {
+          TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
+          const Ray ray = camera.generateRay(float(x) + rng.uniform(), float(y) + rng.uniform());
+          SurfaceHit h;
+          ++r;
+          const bool hit = tracer_.intersect(ray, &h);
+          const float tmax = hit ? h.t : kInfinity;
+          Spectrum L(0.0f), T(1.0f);
+          const Segment seg = mediumSegment(ray, tmax);
+          if (seg.valid && std::isfinite(seg.t1)) {
+            const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1, 2.0f);
+            const int n = std::clamp(int(std::ceil((seg.t1 - seg.t0) / step)), 4, 1024);
+            const float dt = (seg.t1 - seg.t0) / float(n);
+            const float jitter = rng.uniform();
+            for (int j = 0; j < n; ++j) {
+              const Vec3 p = ray.at(seg.t0 + (float(j) + jitter) * dt);
+              Spectrum ss, stt;
+              coefficients(p, &ss, &stt);
+              if (ss.isBlack() && stt.isBlack()) continue;
+              // exact for constant coefficients over the step: T (1 - e^-sigma_t dt) sigma_s/sigma_t
+              Spectrum f;
+              const Spectrum e = exp(stt * -dt);
+              for (int b = 0; b < kSpectrumBands; ++b)
+                f[b] = stt[b] > 1e-12f ? (1.0f - e[b]) * ss[b] / stt[b] : ss[b] * dt;
+              if (!ss.isBlack()) {
+                Spectrum phi;
+                bool relaxed = false;
+                ++points_n;
+                if (fluenceFrom(cand, p, &phi, true, &relaxed))
+                  L += T * f * phi * kInv4Pi;
+                else
+                  ++miss;
+                if (relaxed) ++relaxed_n;
+              }
+              T *= e;
+            }
+          }
+          if (hit) {
+            const Vec3 n = dot(h.ng, ray.d) < 0 ? h.ng : h.ng * -1.0f;
+            const Spectrum Ls = surface ? surface(h, n, ray.d * -1.0f, rng, &r) : defaultSurface(h, n, ray.d * -1.0f, rng, &r);
+            L += T * Ls;
+          }
+          if (!L.isFinite()) {
+            ++rej;
+            continue;
+          }
+          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
+        }
+        for (int b = 0; b < kSpectrumBands; ++b) img.at(x, y)[b] = float(acc[b] / spp);
+      }
+      rays += r;
+      misses += miss;
+      rejected += rej;
+      relaxed_total += relaxed_n;
+      points_total += points_n;
+    });
+  });
+  if (st) {
+    st->rays += rays;
+    st->render_misses += misses;
+    st->render_relaxed += relaxed_total;
+    st->render_points += points_total;
+    st->rejected_nonfinite += rejected;
+    st->render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  }
+  return img;
+}
+
+}  // namespace smokevis

@@ -1,0 +1,115 @@
+// Volume ARIC cache: no NaN/Inf records, identical caches and images for 1 and 2 threads, empty or
+// black media add no records, and chi controls the records and the error against path tracing.
+#include "cache/volume_cache.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "core/geometry.h"
+#include "volume_test_scenes.h"
+
+namespace smokevis {
+namespace {
+
+VolumeCacheParams fastParams() {
+  VolumeCacheParams p;
+  p.record_samples = 32;
+  p.direct_samples = 4;
+  p.fill_stride = 2;
+  p.fill_steps = 32;
+  return p;
+}
+
+double relRmseLuminance(const Image& a, const Image& ref) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < ref.pixels.size(); ++i) {
+    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
+    num += (ya - yr) * (ya - yr);
+    den += yr * yr;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
+  Scene sc = testing::mediumRoomBlack(16, 0.45f, 0.5f, 0.5f);
+  RayTracer tracer(sc);
+  Image img[2];
+  std::vector<VolumeRecord> recs[2];
+  for (int t = 0; t < 2; ++t) {
+    VolumeCache cache(sc, tracer, fastParams());
+    tbb::task_arena arena(t + 1);
+    VolumeCacheStats st;
+    cache.fill(sc.camera, arena, &st);
+    RenderSettings rs;
+    rs.spp = 2;
+    img[t] = cache.render(sc.camera, rs, arena, {}, &st);
+    recs[t] = cache.records();
+    EXPECT_EQ(st.rejected_nonfinite, 0u);
+    for (const auto& r : recs[t]) EXPECT_TRUE(r.isFinite());
+    for (const auto& p : img[t].pixels) EXPECT_TRUE(p.isFinite());
+  }
+  ASSERT_GT(recs[0].size(), 0u);
+  ASSERT_EQ(recs[0].size(), recs[1].size());
+  for (size_t i = 0; i < recs[0].size(); ++i)
+    EXPECT_EQ(std::memcmp(&recs[0][i], &recs[1][i], sizeof(VolumeRecord)), 0) << i;
+  EXPECT_EQ(img[0].pixels, img[1].pixels);
+}
+
+TEST(VolumeCache, EmptyOrBlackMediumAddsNoRecords) {
+  for (int which = 0; which < 2; ++which) {
+    Scene sc = testing::mediumRoomBlack(12);
+    if (which == 0) sc.media[0]->setAlbedo(Spectrum(0.0f));  // black: absorbs only
+    if (which == 1) sc.lights.clear();                       // nothing lights it
+    RayTracer tracer(sc);
+    VolumeCache cache(sc, tracer, fastParams());
+    tbb::task_arena arena(2);
+    VolumeCacheStats st;
+    cache.fill(sc.camera, arena, &st);
+    if (which == 0) {
+      EXPECT_EQ(st.records, 0u);
+      EXPECT_EQ(st.segments_skipped, st.segments);
+    }
+    // unlit: a record may be placed once (nothing known yet), never more than a few
+    if (which == 1) EXPECT_LE(st.records, 4u);
+  }
+}
+
+// Lowering chi adds records and lowers the error against the path-traced reference (black walls:
+// the image is the medium's in-scattering alone, so the error is the volume cache's).
+TEST(VolumeCache, ChiControlsRecordsAndError) {
+  Scene sc = testing::mediumRoomBlack(12);
+  RayTracer tracer(sc);
+  RenderSettings ref_rs;
+  ref_rs.spp = 4096;  // reference noise ~2% relRMSE (measured: two seeds differ by 3.8%)
+  ref_rs.seed = 99;
+  RenderStats rst;
+  const Image ref = renderVolumePathTraced(sc, tracer, sc.camera, ref_rs, &rst);
+  size_t prev_records = 0;
+  double prev_err = 1e30;
+  for (float chi : {0.5f, 0.15f, 0.03f}) {
+    VolumeCacheParams p = fastParams();
+    p.chi = chi;
+    p.record_samples = 256;
+    p.fill_stride = 1;
+    VolumeCache cache(sc, tracer, p);
+    tbb::task_arena arena(2);
+    VolumeCacheStats st;
+    cache.fill(sc.camera, arena, &st);
+    RenderSettings rs;
+    rs.spp = 4;
+    const Image img = cache.render(sc.camera, rs, arena, {}, &st);
+    const double err = relRmseLuminance(img, ref);
+    std::printf("chi %.2f: %zu records, relRMSE %.4f, misses %llu, relaxed %llu\n", chi, cache.records().size(), err,
+                (unsigned long long)st.render_misses, (unsigned long long)st.render_relaxed);
+    EXPECT_GT(cache.records().size(), prev_records) << chi;
+    EXPECT_LT(err, prev_err) << chi;
+    prev_records = cache.records().size();
+    prev_err = err;
+  }
+  EXPECT_LT(prev_err, 0.08);
+}
+
+}  // namespace
+}  // namespace smokevis
