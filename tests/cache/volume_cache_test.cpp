@@ -70,9 +70,10 @@ TEST(VolumeCache, EmptyOrBlackMediumAddsNoRecords) {
     if (which == 0) {
       EXPECT_EQ(st.records, 0u);
       EXPECT_EQ(st.segments_skipped, st.segments);
+    } else {
+      // unlit: records are placed only while the cache is empty (nothing known yet): one round
+      EXPECT_LE(st.records, 4u);
     }
-    // unlit: a record may be placed once (nothing known yet), never more than a few
-    if (which == 1) EXPECT_LE(st.records, 4u);
   }
 }
 
