@@ -9,11 +9,11 @@ DATA=${DATA:-out/smokevisd-data}
 mkdir -p "$OUT" "$DATA"
 BIN=build/bin
 
+rm -f "$DATA/listen_address"  # a daemon killed earlier may have left its address behind
 "$BIN/smokevisd" --listen 127.0.0.1:0 --data-dir "$DATA" > "$DATA/smokevisd.log" 2>&1 &
 DAEMON=$!
 stop() { kill -TERM "$DAEMON" 2>/dev/null && wait "$DAEMON" 2>/dev/null || true; }
 trap stop EXIT
-rm -f "$DATA/listen_address.stale"
 for _ in $(seq 1 500); do  # the daemon writes its address once it serves
   [ -s "$DATA/listen_address" ] && break
   kill -0 "$DAEMON" 2>/dev/null || { cat "$DATA/smokevisd.log" >&2; exit 1; }

@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <set>
 
 #include <spdlog/spdlog.h>
@@ -275,6 +276,10 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     if (!rx.has(begin.scene_file()))
       throw InputError(begin.scene_file(), "scene_file", "is not among the uploaded files");
     const std::string digest = sceneDigest(rx.digests());
+    // Commit one upload at a time: concurrent clients uploading the same scene would otherwise race
+    // on the final directory (remove + rename). Receiving above stays parallel.
+    static std::mutex commit_mutex;
+    std::lock_guard<std::mutex> commit_lock(commit_mutex);
     if (auto held = d_.scenes.get(begin.scene_id()); held && held->digest == digest) {
       fillSceneInfo(*held, resp);
       resp->set_already_held(true);
