@@ -523,41 +523,47 @@ Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, floa
   return tau;
 }
 
+Spectrum transmittance(const Medium& m, const Ray& ray, float len, float time, TrackingRng& rng) {
+  if (m.isHomogeneous()) {
+    float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
+    const int n = m.regionIntervals(ray, len, t0, t1);
+    float d = 0;
+    for (int i = 0; i < n; ++i) d += t1[i] - t0[i];
+    return d > 0 ? exp(m.extinctionShape() * (-m.homogeneousExtinction() * d)) : Spectrum(1.0f);
+  }
+  // Ratio tracking: T *= 1 - sigma_t(x) / sigma_maj at tentative collisions x ~ sigma_maj.
+  Spectrum T(1.0f);
+  MajorantIterator it(m, ray, len, time);
+  std::optional<DensityLookup> lookup;
+  MajorantSegment seg;
+  const Spectrum& shape = m.extinctionShape();
+  while (it.next(&seg)) {
+    if (!(seg.sigma_maj > 0)) continue;
+    float t = seg.t0;
+    for (;;) {
+      t -= std::log(1.0f - rng.uniform()) / seg.sigma_maj;
+      if (t >= seg.t1) break;
+      if (!lookup) lookup.emplace(m, time);
+      const float s = lookup->referenceExtinction(ray.at(t)) / seg.sigma_maj;
+      for (int k = 0; k < kSpectrumBands; ++k) T[k] *= 1.0f - shape[k] * s;
+      const float q = T.maxValue();
+      if (q < 0.1f) {  // Russian roulette on the transmittance estimate (unbiased)
+        if (!(q > 0) || rng.uniform() >= q) return Spectrum(0.0f);
+        T /= q;
+      }
+    }
+  }
+  return T;
+}
+
 Spectrum transmittance(const MediaList& media, const Vec3& a, const Vec3& b, float time, TrackingRng& rng) {
   Spectrum T(1.0f);
   const float len = distance(a, b);
   if (!(len > 0)) return T;
   const Ray ray{a, (b - a) / len};
   for (const auto& mp : media) {
-    const Medium& m = *mp;
-    if (m.isHomogeneous()) {
-      float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
-      const int n = m.regionIntervals(ray, len, t0, t1);
-      float d = 0;
-      for (int i = 0; i < n; ++i) d += t1[i] - t0[i];
-      if (d > 0) T *= exp(m.extinctionShape() * (-m.homogeneousExtinction() * d));
-      continue;
-    }
-    // Ratio tracking: T *= 1 - sigma_t(x) / sigma_maj at tentative collisions x ~ sigma_maj.
-    MajorantIterator it(m, ray, len, time);
-    DensityLookup lookup(m, time);
-    MajorantSegment seg;
-    const Spectrum& shape = m.extinctionShape();
-    while (it.next(&seg)) {
-      if (!(seg.sigma_maj > 0)) continue;
-      float t = seg.t0;
-      for (;;) {
-        t -= std::log(1.0f - rng.uniform()) / seg.sigma_maj;
-        if (t >= seg.t1) break;
-        const float s = lookup.referenceExtinction(ray.at(t)) / seg.sigma_maj;
-        for (int k = 0; k < kSpectrumBands; ++k) T[k] *= 1.0f - shape[k] * s;
-        const float q = T.maxValue();
-        if (q < 0.1f) {  // Russian roulette on the transmittance estimate (unbiased)
-          if (!(q > 0) || rng.uniform() >= q) return Spectrum(0.0f);
-          T /= q;
-        }
-      }
-    }
+    T *= transmittance(*mp, ray, len, time, rng);
+    if (T.isBlack()) break;
   }
   return T;
 }
@@ -598,11 +604,26 @@ struct CollisionStream {
 MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax, float time, TrackingRng& rng,
                              Spectrum& beta, Spectrum& L) {
   MediumEvent ev;
-  const int n = std::min(int(media.size()), kMaxTrackedMedia);
+  // Media that neither scatter nor emit only attenuate: they are not tracked, the path is weighted
+  // by their transmittance up to the event instead (same expectation, less variance, no
+  // collisions: "albedo 0 => no scattering work").
+  const Medium* tracked[kMaxTrackedMedia];
+  int n = 0;
+  bool untracked = false;
+  for (const auto& m : media) {
+    if (!m->hasScattering() && !m->hasEmission()) untracked = true;
+    else if (n < kMaxTrackedMedia) tracked[n++] = m.get();
+  }
+  auto attenuate = [&](float t_end) {
+    if (!untracked) return;
+    const float len = std::min(t_end, 1e30f);
+    for (const auto& m : media)
+      if (!m->hasScattering() && !m->hasEmission()) beta *= transmittance(*m, ray, len, time, rng);
+  };
   CollisionStream streams[kMaxTrackedMedia];
   std::optional<DensityLookup> lookups[kMaxTrackedMedia];
   for (int i = 0; i < n; ++i) {
-    streams[i].it = MajorantIterator(*media[i], ray, tmax, time);
+    streams[i].it = MajorantIterator(*tracked[i], ray, tmax, time);
     streams[i].has_seg = streams[i].it.next(&streams[i].seg);
     if (streams[i].has_seg) {
       streams[i].cursor = streams[i].seg.t0;
@@ -617,14 +638,17 @@ MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax,
         tk = streams[i].t;
         k = i;
       }
-    if (k < 0) return ev;  // Escaped
+    if (k < 0) {  // Escaped
+      attenuate(tmax);
+      return ev;
+    }
     CollisionStream& s = streams[k];
-    if (!lookups[k]) lookups[k].emplace(*media[k], time);
+    if (!lookups[k]) lookups[k].emplace(*tracked[k], time);
     const Vec3 p = ray.at(tk);
     const MediumProperties mp = lookups[k]->properties(p);
     const float smaj = s.sigma_maj;
     const float inv_maj = 1.0f / smaj;
-    if (media[k]->hasEmission()) L += beta * mp.sigma_a * mp.emission * inv_maj;
+    if (tracked[k]->hasEmission()) L += beta * mp.sigma_a * mp.emission * inv_maj;
     const Spectrum sigma_n = Spectrum(smaj) - mp.sigma_a - mp.sigma_s;
     // History-aware event probabilities (Kutz et al. 2017, sec. 4.2): averages of beta * sigma.
     Spectrum abs_n;
@@ -635,7 +659,7 @@ MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax,
       ev.kind = MediumEvent::Absorbed;
       ev.t = tk;
       ev.p = p;
-      ev.medium = media[k].get();
+      ev.medium = tracked[k];
       beta = Spectrum(0.0f);
       return ev;
     }
@@ -644,15 +668,16 @@ MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax,
       ev.kind = MediumEvent::Absorbed;
       ev.t = tk;
       ev.p = p;
-      ev.medium = media[k].get();
+      ev.medium = tracked[k];
       return ev;
     }
     if (u < pa + ps) {
       beta *= mp.sigma_s * (inv_maj * c / ps);
+      attenuate(tk);
       ev.kind = MediumEvent::Scattered;
       ev.t = tk;
       ev.p = p;
-      ev.medium = media[k].get();
+      ev.medium = tracked[k];
       return ev;
     }
     beta *= sigma_n * (inv_maj * c / pn);

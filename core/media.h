@@ -265,6 +265,8 @@ Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, floa
 // homogeneous media, ratio tracking (Cramer 1978; Novak et al. 2014) against the majorant grid
 // for heterogeneous ones, with Russian roulette once every band is below 0.1.
 Spectrum transmittance(const MediaList& media, const Vec3& a, const Vec3& b, float time, TrackingRng& rng);
+// The same for one medium along ray (unit direction) over 0 < t < len.
+Spectrum transmittance(const Medium& medium, const Ray& ray, float len, float time, TrackingRng& rng);
 
 // Result of free-flight sampling.
 struct MediumEvent {
@@ -282,7 +284,8 @@ struct MediumEvent {
 // is added to `L` as beta * sigma_a * L_e / sigma_maj at every tentative collision (pbrt-v4
 // volpath). On Scattered the caller samples the phase function of event.medium at event.p; on
 // Absorbed the path ends; on Escaped the ray reached tmax (surface or infinity) with beta already
-// weighted by the transmittance.
+// weighted by the transmittance. Media that neither scatter nor emit are not tracked: beta is
+// multiplied by their transmittance (analytic / ratio tracking) up to the event.
 MediumEvent sampleFreeFlight(const MediaList& media, const Ray& ray, float tmax, float time, TrackingRng& rng,
                              Spectrum& beta, Spectrum& L);
 

@@ -144,8 +144,9 @@ std::shared_ptr<Medium> loadMedium(const Ctx& c, const json& j, const std::strin
     if (!b.is_object()) c.fail(path + "/bounds", "expected {\"min\": [x,y,z], \"max\": [x,y,z]} in metres");
     c.checkKeys(b, path + "/bounds", {"min", "max"});
     if (!b.contains("min") || !b.contains("max")) c.fail(path + "/bounds", "expected both \"min\" and \"max\"");
-    box.lo = c.vec3(b["min"], path + "/bounds/min");
-    box.hi = c.vec3(b["max"], path + "/bounds/max");
+    const float u = float(scene.units_to_metres);  // bounds are in the scene's units
+    box.lo = c.vec3(b["min"], path + "/bounds/min") * u;
+    box.hi = c.vec3(b["max"], path + "/bounds/max") * u;
     if (!(box.lo.x < box.hi.x && box.lo.y < box.hi.y && box.lo.z < box.hi.z))
       c.fail(path + "/bounds", "min must be below max on every axis");
   }

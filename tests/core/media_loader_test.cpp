@@ -1,0 +1,75 @@
+#include "core/media_loader.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/media.h"
+#include "core/smoke_layer.h"
+#include "tests/core/media_test_util.h"
+
+using namespace smokevis;
+
+namespace {
+std::string loadError(const std::string& text, const std::string& base = "") {
+  Scene s;
+  try {
+    loadMediaSection(nlohmann::json::parse(text), "scene.json", base, s);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(MediaLoader, HomogeneousBoxWithSpectralProperties) {
+  Scene s;
+  loadMediaSection(nlohmann::json::parse(R"([{"name": "fog", "bounds": {"min": [0,0,0], "max": [1,2,3]},
+      "soot_density": 1e-4, "mass_extinction": 10000, "spectral_exponent": 1, "reference_wavelength": 550,
+      "albedo": {"constant": 0.5}, "g": 0.3, "emission": {"temperature": 1200}}])"),
+                   "scene.json", "", s);
+  ASSERT_EQ(s.media.size(), 1u);
+  const Medium& m = *s.media[0];
+  EXPECT_NEAR(m.referenceExtinction({0.5f, 1, 1}, 0), 1.0f, 1e-5);
+  EXPECT_NEAR(m.extinctionShape()[17], 1.0f, 1e-5);  // 550 nm
+  EXPECT_FLOAT_EQ(m.g(), 0.3f);
+  EXPECT_FLOAT_EQ(m.albedo()[3], 0.5f);
+  EXPECT_TRUE(m.hasEmission());
+}
+
+TEST(MediaLoader, KeyframesFromSmokeLayerFiles) {
+  const std::string dir = smokevis::testing::tempDir("media_loader_kf");
+  SmokeLayerParams p;
+  p.corridor_max = Vec3(2, 2.5f, 6);
+  p.voxel = 0.25f;
+  const auto files = writeSmokeKeyframes(p, {0, 60}, {0.5f, 1.0f}, dir);
+  Scene s;
+  loadMediaSection(nlohmann::json::parse(R"([{"name": "smoke", "keyframes": [
+      {"time": 60, "vdb": "smoke_1.vdb"}, {"time": 0, "vdb": "smoke_0.vdb", "grid": "extinction"}]}])"),
+                   "scene.json", dir, s);
+  const Medium& m = *s.media[0];
+  ASSERT_EQ(m.keyframes().size(), 2u);
+  // 0.75 m below the ceiling: outside the 0.5 m layer at t=0, inside the 1.0 m layer at t=60.
+  const Vec3 x{1, 1.75f, 3};
+  EXPECT_LT(m.referenceExtinction(x, 0), 0.05f);
+  EXPECT_GT(m.referenceExtinction(x, 60), 0.3f);
+  const float mid = m.referenceExtinction(x, 30);
+  EXPECT_NEAR(mid, 0.5f * (m.referenceExtinction(x, 0) + m.referenceExtinction(x, 60)), 1e-4);
+  EXPECT_FLOAT_EQ(m.referenceExtinction({1, 0.2f, 3}, 60), 0.0f);  // clear air below the layer
+}
+
+TEST(MediaLoader, RejectsBadInputAtItsPath) {
+  EXPECT_NE(loadError(R"([{"extinction": 1}])").find("/media/0/bounds"), std::string::npos);
+  EXPECT_NE(loadError(R"([{"bounds": {"min": [0,0,0], "max": [1,1,1]}, "extinction": -1}])").find("/media/0/extinction"),
+            std::string::npos);
+  EXPECT_NE(loadError(R"([{"bounds": {"min": [0,0,0], "max": [1,1,1]}, "extinction": 1, "colour": 2}])").find("unknown field"),
+            std::string::npos);
+  EXPECT_NE(loadError(R"([{"bounds": {"min": [0,0,0], "max": [1,1,1]}, "extinction": 1, "albedo": 1.5}])").find("/media/0/albedo"),
+            std::string::npos);
+  EXPECT_NE(loadError(R"([{"bounds": {"min": [0,0,0], "max": [1,1,1]}, "extinction": 1, "g": 1}])").find("/media/0/g"),
+            std::string::npos);
+  const std::string e = loadError(R"([{"keyframes": [{"time": 0, "vdb": "missing.vdb"}]}])", "/nonexistent");
+  EXPECT_NE(e.find("/media/0/keyframes/0"), std::string::npos) << e;
+  EXPECT_NE(e.find("missing.vdb"), std::string::npos) << e;
+  EXPECT_NE(e.find("'extinction'"), std::string::npos) << e;
+  EXPECT_NE(loadError(R"([{"mesh": "nothing", "extinction": 1}])").find("no object named 'nothing'"), std::string::npos);
+}
