@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "core/sampler.h"
+#include "core/volpath.h"
 
 namespace smokevis {
 
@@ -128,6 +129,7 @@ IrradianceSampleInfo PathTracer::irradianceSampleInfo(const Vec3& p, const Vec3&
 
 Image renderPathTraced(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                        const RenderSettings& settings, RenderStats* stats, const ProgressCallback& progress) {
+  if (!scene.media.empty()) return renderVolPathTraced(scene, tracer, camera, settings, stats, progress);  // smoke
   const auto t0 = std::chrono::steady_clock::now();
   const int W = camera.width, H = camera.height;
   Image img(W, H);
