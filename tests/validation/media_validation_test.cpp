@@ -138,7 +138,7 @@ TEST(MediaValidation, BeerLambertLinearGradientSlabFromVdb) {
     RayTracer tracer(s);
     const VolPathTracer pt(s, tracer, 0);
     const double tau = a + b / 2;
-    const Estimate e = estimateLi(pt, [](Sampler&) { return Ray{{0.0f, 0.0f, 0}, {0, 0, 1}}; }, 40000);
+    const Estimate e = estimateLi(pt, [](Sampler&) { return Ray{{0.0f, 0.0f, 0}, {0, 0, 1}}; }, 1000000);
     expectPerBand(e, L0 * float(std::exp(-tau)), 0.005, "tau " + std::to_string(tau));
   }
 }
@@ -184,7 +184,7 @@ TEST(MediaValidation, FurnaceSurfaceAndMedia) {
   Spectrum rho;
   for (int b = 0; b < kSpectrumBands; ++b) rho[b] = 0.3f + 0.4f * float(b) / 40.0f;
   const Spectrum Leq = Le / (Spectrum(1.0f) - rho);
-  const int n = 20000;
+  const int n = 320000;
   {
     Scene s = furnaceBox(Le, rho);
     RayTracer tracer(s);
@@ -244,7 +244,7 @@ TEST(MediaValidation, SingleScatteringFromAPointLightMatchesQuadrature) {
     const double p = (1 - g * g) / (4 * M_PI * std::pow(1 + g * g - 2 * g * c, 1.5));
     q += std::exp(-sigma * t) * sigma * p / (d * d) * std::exp(-sigma * d) * (2.0 / steps);
   }
-  const Estimate e = estimateLi(pt, [&](Sampler&) { return ray; }, 200000);
+  const Estimate e = estimateLi(pt, [&](Sampler&) { return ray; }, 400000);
   expectPerBand(e, I * float(q), 0.01, "single scattering");
 }
 
