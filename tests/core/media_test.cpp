@@ -190,20 +190,23 @@ TEST(Medium, RatioTrackingTransmittanceIsUnbiasedInAGrid) {
 }
 
 TEST(Medium, FreeFlightEscapesWithTransmittanceProbability) {
-  // Absorbing only, grey: Escaped with probability exp(-sigma d) and beta stays 1.
+  // Absorbing only, grey: the free-flight estimator of transmittance, E[beta * 1{escaped}], equals
+  // exp(-sigma d). (A medium that neither scatters nor emits is not tracked: every path escapes
+  // with beta = exp(-sigma d); a tracked one escapes with that probability and beta = 1.)
   auto m = Medium::homogeneousBox("abs", Bounds3{{0, 0, 0}, {1, 1, 1}}, 1.5f);
   TrackingRng rng(11);
-  int escaped = 0;
+  double estimate = 0;
   const int n = 100000;
   for (int i = 0; i < n; ++i) {
     Spectrum beta(1.0f), L(0.0f);
     const MediumEvent e = sampleFreeFlight({m}, Ray{{-1, 0.5f, 0.5f}, {1, 0, 0}}, 10.0f, 0, rng, beta, L);
+    ASSERT_NE(e.kind, MediumEvent::Scattered) << "an absorbing-only medium never scatters";
     if (e.kind == MediumEvent::Escaped) {
-      ++escaped;
-      EXPECT_FLOAT_EQ(beta[3], 1.0f);
+      EXPECT_FLOAT_EQ(beta[3], beta[30]) << "grey medium: the same weight in every band";
+      estimate += beta[3];
     }
   }
-  EXPECT_NEAR(double(escaped) / n, std::exp(-1.5), 0.005);
+  EXPECT_NEAR(estimate / n, std::exp(-1.5), 0.005);
 }
 
 TEST(Medium, EmptyAndExtremeDensitiesStayFinite) {
