@@ -1,5 +1,7 @@
 #include "cache/volume_record.h"
 
+#include "cache/taylor_fit.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -249,36 +251,13 @@ int zoneIntervals(const VolumeRecord& R, const Ray& ray, float tmin, float tmax,
 
 void fitSecondOrder(const Spectrum& phi0, const float* D, const Spectrum* F, int m, Spectrum* G1, Spectrum* G2) {
   // Rows (D, D^2/2) against F - phi0, weights 1/Y(F)^2 normalised by Y(phi0)^2 (relative error).
-  double w[32];
+  float w[32];
   const double y0 = std::fabs(photometric(phi0));
   for (int j = 0; j < m; ++j) {
     const double y = std::max(std::fabs(photometric(F[j])), 1e-3 * y0 + 1e-30);
-    w[j] = y0 > 0 ? (y0 * y0) / (y * y) : 1.0;
+    w[j] = float(y0 > 0 ? (y0 * y0) / (y * y) : 1.0);
   }
-  double a = 0, b = 0, c = 0;
-  for (int j = 0; j < m; ++j) {
-    const double d = D[j], e = 0.5 * d * d;
-    a += w[j] * d * d;
-    b += w[j] * d * e;
-    c += w[j] * e * e;
-  }
-  const double det = a * c - b * b;
-  const bool two = m >= 2 && det > 1e-12 * a * c;
-  for (int k = 0; k < kSpectrumBands; ++k) {
-    double p = 0, q = 0;
-    for (int j = 0; j < m; ++j) {
-      const double d = D[j], r = double(F[j].v[k]) - double(phi0.v[k]);
-      p += w[j] * d * r;
-      q += w[j] * 0.5 * d * d * r;
-    }
-    if (two) {
-      G1->v[k] = float((c * p - b * q) / det);
-      G2->v[k] = float((a * q - b * p) / det);
-    } else {
-      G1->v[k] = a > 0 ? float(p / a) : 0.0f;
-      G2->v[k] = 0.0f;
-    }
-  }
+  fitTaylor(phi0, D, F, w, m, G1, G2);  // the shared weighted least-squares fit (cache/taylor_fit.h)
 }
 
 }  // namespace smokevis
