@@ -252,7 +252,7 @@ std::vector<WrittenKeyframe> writeVdbKeyframes(const FdsCase& fds, Source source
     w.active_voxels = size_t(grid->activeVoxelCount());
     w.max_extinction = f.maxValue();
     out.push_back(w);
-    kfs.push_back({{"time", f.time}, {"file", name}});
+    kfs.push_back({{"time", f.time}, {"vdb", name}, {"grid", "extinction"}});
   }
   nlohmann::json j = {{"format", "smokevis-keyframes/1"},
                       {"grid", "extinction"},

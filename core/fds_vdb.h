@@ -69,7 +69,9 @@ struct WrittenKeyframe {
 // `out_dir/keyframes.json`:
 //   {"format": "smokevis-keyframes/1", "grid": "extinction", "quantity": "extinction",
 //    "units": "1/m", "source": ..., "fds_case": <abs path>, "transform": [12 numbers, row-major 3x4],
-//    "keyframes": [{"time": 10.03, "file": "corridor_plot3d_0000_t10.03.vdb"}, ...]}
+//    "keyframes": [{"time": 10.03, "vdb": "corridor_plot3d_0000_t10.03.vdb", "grid": "extinction"}, ...]}
+// The "keyframes" array can be pasted into a scene medium's "keyframes" (docs/scene-format.md,
+// core/media_loader.cpp) when the scene file sits in the output directory (paths are relative).
 // Returns what it wrote. Throws InputError for FDS problems, std::runtime_error for I/O failures.
 std::vector<WrittenKeyframe> writeVdbKeyframes(const FdsCase& fds, Source source, const Placement& placement,
                                                const std::string& out_dir, const VdbOptions& options = {},

@@ -52,7 +52,7 @@ TEST(CmdFds, Fds2VdbWritesKeyframes) {
   const auto j = nlohmann::json::parse(jf);
   ASSERT_EQ(j["keyframes"].size(), 2u);
   EXPECT_NEAR(j["keyframes"][0]["time"].get<double>(), 30.0, 0.05);
-  EXPECT_TRUE(fs::exists(d / j["keyframes"][1]["file"].get<std::string>()));
+  EXPECT_TRUE(fs::exists(d / j["keyframes"][1]["vdb"].get<std::string>()));
   EXPECT_EQ(j["transform"][3], 1.0);
   fs::remove_all(d);
 }

@@ -38,37 +38,6 @@ double roundTo6(double v) {
   return std::strtod(buf, nullptr);
 }
 
-struct Devc {
-  std::vector<std::string> names;
-  std::vector<std::vector<double>> rows;
-  int col(const std::string& n) const {
-    for (size_t i = 0; i < names.size(); ++i)
-      if (names[i] == n) return int(i);
-    return -1;
-  }
-};
-
-Devc readDevc(const std::string& file) {
-  std::ifstream in(file);
-  Devc d;
-  std::string line;
-  std::getline(in, line);  // units
-  std::getline(in, line);
-  std::stringstream ss(line);
-  for (std::string t; std::getline(ss, t, ',');) {
-    t.erase(std::remove(t.begin(), t.end(), '"'), t.end());
-    d.names.push_back(t);
-  }
-  while (std::getline(in, line)) {
-    if (line.find_first_not_of(" \r") == std::string::npos) continue;
-    std::stringstream ls(line);
-    std::vector<double> r;
-    for (std::string t; std::getline(ls, t, ',');) r.push_back(std::stod(t));
-    d.rows.push_back(r);
-  }
-  return d;
-}
-
 std::string errorOf(const std::function<void()>& f) {
   try {
     f();

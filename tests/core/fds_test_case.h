@@ -1,14 +1,17 @@
 #pragma once
 // A hand-made FDS 6 case for tests: two meshes side by side in x (0.2 m and 0.1 m cells), a linear
 // extinction field K = linearK(x, y, z) (reproduced exactly by trilinear interpolation on any
-// grid), one PLOT3D dump at t = 5.00 s and a two-frame SMOKE3D soot file per mesh.
+// grid), one PLOT3D dump at t = 5.00 s and a two-frame SMOKE3D soot file per mesh. Also a reader for
+// the bundled case's device CSV.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -22,6 +25,40 @@ inline fs::path tempDir(const std::string& name) {
   fs::create_directories(d);
   return d;
 }
+
+// ---- the bundled case's device file (CHID_devc.csv: a units line, a quoted names line, rows) --
+
+struct Devc {
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> rows;
+  int col(const std::string& n) const {
+    for (size_t i = 0; i < names.size(); ++i)
+      if (names[i] == n) return int(i);
+    return -1;
+  }
+};
+
+inline Devc readDevc(const std::string& file) {
+  std::ifstream in(file);
+  Devc d;
+  std::string line;
+  std::getline(in, line);  // units
+  std::getline(in, line);
+  std::stringstream ss(line);
+  for (std::string t; std::getline(ss, t, ',');) {
+    t.erase(std::remove(t.begin(), t.end(), '"'), t.end());
+    d.names.push_back(t);
+  }
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \r") == std::string::npos) continue;
+    std::stringstream ls(line);
+    std::vector<double> r;
+    for (std::string t; std::getline(ls, t, ',');) r.push_back(std::stod(t));
+    d.rows.push_back(r);
+  }
+  return d;
+}
+
 
 // ---- writing hand-made FDS files -------------------------------------------------------------
 

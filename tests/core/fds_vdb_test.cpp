@@ -96,7 +96,8 @@ TEST(FdsVdb, TwoMeshCaseWrittenAndReadBack) {
   EXPECT_EQ(j["format"], "smokevis-keyframes/1");
   EXPECT_EQ(j["grid"], "extinction");
   EXPECT_EQ(j["keyframes"][0]["time"], 5.0);
-  EXPECT_EQ(j["keyframes"][0]["file"], written[0].file);
+  EXPECT_EQ(j["keyframes"][0]["vdb"], written[0].file);
+  EXPECT_EQ(j["keyframes"][0]["grid"], "extinction");
   EXPECT_EQ(j["transform"][11], 1.0);
   openvdb::io::File file((dir / "out" / written[0].file).string());
   file.open();

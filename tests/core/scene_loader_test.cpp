@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -10,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/media.h"
+#include "tests/core/fds_test_case.h"
 
 using namespace smokevis;
 using nlohmann::json;
@@ -571,4 +575,47 @@ TEST(SceneLoaderErrors, MediaGoesToTheMediaLoader) {
   json j = baseScene();
   j["media"] = json::object();
   expectErrorJ(j, "/media", "expected an array of media");
+}
+
+// The bundled FDS scene: its medium is the smoke of data/fds/corridor converted by
+// `smokevis fds2vdb` (scenes/fds-corridor/smoke), and the whole chain .q -> .vdb -> scene medium
+// reproduces FDS's own instantaneous devices EXTi_* (cell values at the device point, written on
+// the dump's time step) within 5 % once the smoke is mixed (t >= 30 s), as the importer must
+// (issue 6). Earlier dumps (front passing) are printed, not required.
+TEST(SceneLoader, FdsCorridorSmokeMatchesFdsDevices) {
+  const Scene s = loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/fds-corridor/scene.json");
+  EXPECT_EQ(s.name, "fds-corridor");
+  ASSERT_EQ(s.lights.size(), 4u);  // three luminaires + the internally lit exit sign
+  for (const char* o : {"exit_sign", "wall_sign", "floor"})
+    EXPECT_NE(std::find(s.object_names.begin(), s.object_names.end(), o), s.object_names.end()) << o;
+  ASSERT_EQ(s.media.size(), 1u);
+  const Medium& m = *s.media[0];
+  ASSERT_EQ(m.keyframes().size(), 6u);  // the six PLOT3D dumps, 10.03 ... 120.00 s
+  // Flat over wavelength: the classic and rendered metrics see the same K.
+  EXPECT_FLOAT_EQ(m.extinctionShape()[0], m.extinctionShape()[40]);
+
+  const auto d = fds_test::readDevc(std::string(SMOKEVIS_DATA_DIR) + "/fds/corridor/corridor_devc.csv");
+  const std::vector<std::pair<std::string, Vec3>> devices = {
+      {"EXTi_x2", {2.1f, 1.1f, 1.9f}}, {"EXTi_x6", {6.1f, 1.1f, 1.9f}}, {"EXTi_x9.5", {9.5f, 1.1f, 1.9f}}};
+  int checked = 0;
+  for (const MediumKeyframe& kf : m.keyframes()) {
+    const auto row = std::min_element(d.rows.begin(), d.rows.end(), [&](const auto& a, const auto& b) {
+      return std::abs(a[0] - kf.time) < std::abs(b[0] - kf.time);
+    });
+    ASSERT_LT(std::abs((*row)[0] - kf.time), 0.01) << "a device row on the dump's time step";
+    for (const auto& [name, p] : devices) {
+      const int col = d.col(name);
+      ASSERT_GE(col, 0) << name;
+      const double dev = (*row)[size_t(col)];
+      const double k = m.referenceExtinction(p, kf.time);
+      std::printf("  t = %7.2f s  %-10s FDS K = %7.4f /m  scene medium K = %7.4f /m", kf.time, name.c_str(), dev, k);
+      if (dev > 0.01) std::printf("  (%+.2f %%)", 100 * (k - dev) / dev);  // no percentage of clear air
+      std::printf("\n");
+      if (kf.time >= 30) {
+        EXPECT_NEAR(k, dev, 0.05 * dev) << name << " at t = " << kf.time;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 12);
 }
