@@ -44,6 +44,17 @@ inline int32_t addAreaLightQuad(Scene& s, const Vec3& p0, const Vec3& p1, const 
   return id;
 }
 
+// Black-walled enclosure [-h, h]³ whose six inner faces emit luminance `le` (cd/m²).
+inline void addEmittingEnclosure(Scene& s, float h, double le, uint32_t black) {
+  const float a = -h, b = h;
+  addAreaLightQuad(s, {a, a, a}, {b, a, a}, {b, b, a}, {a, b, a}, le, black);  // z = a, normal +z
+  addAreaLightQuad(s, {a, a, b}, {a, b, b}, {b, b, b}, {b, a, b}, le, black);  // z = b, normal -z
+  addAreaLightQuad(s, {a, a, a}, {a, a, b}, {b, a, b}, {b, a, a}, le, black);  // y = a, normal +y
+  addAreaLightQuad(s, {a, b, a}, {b, b, a}, {b, b, b}, {a, b, b}, le, black);  // y = b, normal -y
+  addAreaLightQuad(s, {a, a, a}, {a, b, a}, {a, b, b}, {a, a, b}, le, black);  // x = a, normal +x
+  addAreaLightQuad(s, {b, a, a}, {b, a, b}, {b, b, b}, {b, b, a}, le, black);  // x = b, normal -x
+}
+
 // Axis-aligned box [lo, hi] with every face facing inwards, one material.
 inline void addClosedBox(Scene& s, const Vec3& lo, const Vec3& hi, uint32_t material) {
   const float x0 = lo.x, y0 = lo.y, z0 = lo.z, x1 = hi.x, y1 = hi.y, z1 = hi.z;

@@ -18,17 +18,6 @@ namespace {
 
 using namespace smokevis::testing;
 
-// Black-walled enclosure [-h, h]³ whose six inner faces emit luminance `le` (cd/m²).
-void addEmittingEnclosure(Scene& s, float h, double le, uint32_t black) {
-  const float a = -h, b = h;
-  addAreaLightQuad(s, {a, a, a}, {b, a, a}, {b, b, a}, {a, b, a}, le, black);  // z = a, normal +z
-  addAreaLightQuad(s, {a, a, b}, {a, b, b}, {b, b, b}, {b, a, b}, le, black);  // z = b, normal -z
-  addAreaLightQuad(s, {a, a, a}, {a, a, b}, {b, a, b}, {b, a, a}, le, black);  // y = a, normal +y
-  addAreaLightQuad(s, {a, b, a}, {b, b, a}, {b, b, b}, {a, b, b}, le, black);  // y = b, normal -y
-  addAreaLightQuad(s, {a, a, a}, {a, b, a}, {a, b, b}, {a, a, b}, le, black);  // x = a, normal +x
-  addAreaLightQuad(s, {b, a, a}, {b, a, b}, {b, b, b}, {b, b, a}, le, black);  // x = b, normal -x
-}
-
 struct FurnaceSign {
   Scene scene;
   SignSurface sign;

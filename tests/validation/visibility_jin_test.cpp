@@ -12,7 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "core/geometry.h"
-#include "tests/validation/pending/visibility_furnace.h"
+#include "tests/validation/visibility_furnace.h"
 
 namespace smokevis {
 namespace {

@@ -11,11 +11,12 @@
 // Variance: pixel-to-pixel scatter gives the standard error of C (renderedContrast); the test
 // requires it below 1.5 % so the 5 % bound is meaningful (3σ < 5 %).
 #include <cmath>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
 #include "core/geometry.h"
-#include "tests/validation/pending/visibility_furnace.h"
+#include "tests/validation/visibility_furnace.h"
 
 namespace smokevis {
 namespace {
@@ -29,7 +30,9 @@ TEST(VisibilityValidation, KoschmiederContrastDecay) {
   RayTracer tracer(f.scene);
   SignViewParams p;
   p.width = p.height = 24;
-  p.settings.spp = 256;
+  // 512 spp: at d = 3 m (|C| = 0.22) 256 spp left the contrast's standard error at 1.8 % of |C|,
+  // above the 1.5 % this test requires of itself (measured 0.0041 vs 0.0033).
+  p.settings.spp = 512;
   p.settings.seed = 7;
   p.occlusion = false;
   std::vector<double> d = {1.0, 2.0, 3.0}, c;
@@ -38,6 +41,9 @@ TEST(VisibilityValidation, KoschmiederContrastDecay) {
     ASSERT_TRUE(v.contrast.valid) << v.contrast.reason;
     const double expect = -std::exp(-K * dist);
     SCOPED_TRACE("d = " + std::to_string(dist));
+    std::printf("  d = %.1f m  C = %.5f +- %.5f  Koschmieder -exp(-K d) = %.5f  (%+.2f %%)  L_bg = %.3f cd/m2\n", dist,
+                v.contrast.contrast, v.contrast.contrast_stderr, expect, 100 * (v.contrast.contrast / expect - 1),
+                v.contrast.l_bg);
     // Background is the furnace radiance.
     EXPECT_NEAR(v.contrast.l_bg, le, 0.01 * le);
     EXPECT_LT(v.contrast.contrast_stderr, 0.015 * std::fabs(expect));
