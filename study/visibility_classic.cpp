@@ -91,46 +91,15 @@ std::vector<ClassicRow> classicVisibility(const std::vector<Sign>& signs, const 
 }
 
 std::vector<ClassicPointAset> classicPointAset(const std::vector<ClassicRow>& rows) {
-  // (route, point) -> time -> any sign visible
-  std::map<std::pair<std::string, int>, std::map<double, bool>> seen;
-  std::map<std::pair<std::string, int>, Vec3> pos;
-  std::vector<std::pair<std::string, int>> order;
-  for (const ClassicRow& r : rows) {
-    const auto key = std::make_pair(r.route, r.point);
-    if (!pos.count(key)) {
-      order.push_back(key);
-      pos[key] = r.position;
-    }
-    bool& v = seen[key][r.time_s];
-    v = v || r.classic_visible;
-  }
-  std::vector<ClassicPointAset> out;
-  for (const auto& key : order) {
-    ClassicPointAset a;
-    a.route = key.first;
-    a.point = key.second;
-    a.position = pos[key];
-    for (const auto& [t, any] : seen[key])
-      if (!any) {
-        a.aset_s = t;
-        break;
-      }
-    out.push_back(a);
-  }
-  return out;
+  return pointAsetFromSamples(rows.size(), [&](size_t i, AsetSample& s) {
+    const ClassicRow& r = rows[i];
+    s = {r.route, r.point, r.position, r.time_s, r.classic_visible};
+    return true;
+  });
 }
 
 std::vector<std::pair<std::string, std::optional<double>>> classicRouteAset(const std::vector<ClassicRow>& rows) {
-  std::vector<std::pair<std::string, std::optional<double>>> out;
-  for (const ClassicPointAset& a : classicPointAset(rows)) {
-    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == a.route; });
-    if (it == out.end()) {
-      out.emplace_back(a.route, std::nullopt);
-      it = out.end() - 1;
-    }
-    if (a.aset_s && (!it->second || *a.aset_s < *it->second)) it->second = a.aset_s;
-  }
-  return out;
+  return routeAset(classicPointAset(rows));
 }
 
 namespace {

@@ -25,6 +25,7 @@
 
 #include "core/geometry.h"
 #include "core/vecmath.h"
+#include "study/visibility_rows.h"
 
 namespace smokevis {
 
@@ -115,12 +116,9 @@ std::vector<ClassicRow> classicVisibility(const std::vector<Sign>& signs, const 
                                           const std::vector<double>& times, const ExtinctionFn& K,
                                           const LineOfSightFn& los = nullptr, const ClassicParams& params = {});
 
-struct ClassicPointAset {
-  std::string route;
-  int point = 0;
-  Vec3 position;
-  std::optional<double> aset_s;  // first time no sign is visible; nullopt: never within the times
-};
+// Point ASET (study/visibility_rows.h, pointAsetFromSamples): aset_s is the first time no sign is
+// visible, nullopt: never within the times. Points in order of first appearance.
+using ClassicPointAset = PointAset;
 std::vector<ClassicPointAset> classicPointAset(const std::vector<ClassicRow>& rows);
 // Earliest point ASET per route (nullopt if no point ever loses every sign). In route order of
 // first appearance.

@@ -1,10 +1,12 @@
 #include "study/visibility_rows.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <tuple>
 #include <variant>
 
 #include "core/error.h"
@@ -344,22 +346,22 @@ std::vector<VisibilityRow> rowsFromCsv(const std::string& text, const std::strin
 
 std::vector<VisibilityRow> readRowsCsv(const std::string& path) { return rowsFromCsv(readFile(path), path); }
 
-std::vector<PointAset> routePointAset(const std::vector<VisibilityRow>& rows, bool rendered) {
+std::vector<PointAset> pointAsetFromSamples(size_t n, const std::function<bool(size_t, AsetSample&)>& sample) {
   // (route, point) -> time -> any sign visible
   std::map<std::pair<std::string, int>, std::map<double, bool>> seen;
   std::map<std::pair<std::string, int>, Vec3> where;
   std::vector<std::pair<std::string, int>> order;
-  for (const VisibilityRow& r : rows) {
-    if (rendered ? !r.has_rendered : !r.has_classic) continue;
-    const auto key = std::make_pair(r.route, r.point);
+  AsetSample r;
+  for (size_t i = 0; i < n; ++i) {
+    if (!sample(i, r)) continue;
+    auto key = std::make_pair(r.route, r.point);
     if (!where.count(key)) {
       where[key] = r.position;
       order.push_back(key);
     }
     bool& any = seen[key][r.time_s];
-    any = any || r.visible(rendered);
+    any = any || r.visible;
   }
-  std::sort(order.begin(), order.end());
   std::vector<PointAset> out;
   for (const auto& key : order) {
     PointAset a;
@@ -373,6 +375,31 @@ std::vector<PointAset> routePointAset(const std::vector<VisibilityRow>& rows, bo
       }
     out.push_back(a);
   }
+  return out;
+}
+
+std::vector<std::pair<std::string, std::optional<double>>> routeAset(const std::vector<PointAset>& points) {
+  std::vector<std::pair<std::string, std::optional<double>>> out;
+  for (const PointAset& a : points) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == a.route; });
+    if (it == out.end()) {
+      out.emplace_back(a.route, std::nullopt);
+      it = out.end() - 1;
+    }
+    if (a.aset_s && (!it->second || *a.aset_s < *it->second)) it->second = a.aset_s;
+  }
+  return out;
+}
+
+std::vector<PointAset> routePointAset(const std::vector<VisibilityRow>& rows, bool rendered) {
+  std::vector<PointAset> out = pointAsetFromSamples(rows.size(), [&](size_t i, AsetSample& s) {
+    const VisibilityRow& r = rows[i];
+    if (rendered ? !r.has_rendered : !r.has_classic) return false;
+    s = {r.route, r.point, r.position, r.time_s, r.visible(rendered)};
+    return true;
+  });
+  std::sort(out.begin(), out.end(),
+            [](const PointAset& a, const PointAset& b) { return std::tie(a.route, a.point) < std::tie(b.route, b.point); });
   return out;
 }
 

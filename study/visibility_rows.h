@@ -8,6 +8,7 @@
 //            |C_W| >= δ_c; veiling luminance; and a Jin-equivalent distance (renderedVisibilityDistance).
 //
 // ASET per route point (FDSVisMap): the first time at which the point sees none of the signs.
+#include <functional>
 #include <limits>
 #include <optional>
 #include <string>
@@ -96,8 +97,25 @@ struct PointAset {
   Vec3 position;
   std::optional<double> aset_s;  // first time no sign is visible; nullopt = never lost
 };
-// Per (route, point), by the rendered or the classic metric (rows lacking that metric are ignored).
+// Per (route, point), by the rendered or the classic metric (rows lacking that metric are ignored);
+// sorted by route id, then point.
 std::vector<PointAset> routePointAset(const std::vector<VisibilityRow>& rows, bool rendered);
+
+// The one ASET computation behind routePointAset and classicPointAset (visibility_classic.h): from
+// n rows, `sample(i, s)` fills row i's (route, point, position, time, visible) and returns false to
+// skip it. A point's ASET is its first time at which no row of that time is visible; points in
+// order of first appearance.
+struct AsetSample {
+  std::string route;
+  int point = 0;
+  Vec3 position;
+  double time_s = 0;
+  bool visible = false;
+};
+std::vector<PointAset> pointAsetFromSamples(size_t n, const std::function<bool(size_t, AsetSample&)>& sample);
+// Earliest point ASET per route (nullopt if no point ever loses every sign), in route order of
+// first appearance.
+std::vector<std::pair<std::string, std::optional<double>>> routeAset(const std::vector<PointAset>& points);
 
 struct SignLoss {
   std::string sign, route;
