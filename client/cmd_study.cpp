@@ -1,7 +1,10 @@
 // `smokevis study STUDY.json --out DIR [--method M] [--threads N]`: runs a study in-process (the
 // embedded default) through study/, the same library the daemon uses. With --server, the
 // `study submit` subcommand (client/cmd_remote.cpp) sends it to a daemon instead.
+#include <cstdio>
 #include <iostream>
+
+#include <nlohmann/json.hpp>
 
 #include <spdlog/spdlog.h>
 
@@ -26,10 +29,28 @@ struct StudyArgs {
   bool quiet = false;
 } args;
 
+// The engineer's answer in two lines per route: when it loses sight of every sign, by each metric.
+void printVisibilitySummary(const nlohmann::json& v, const std::string& out) {
+  std::cout << "visibility: " << v["rows"].get<size_t>() << " rows (" << v["times"].get<size_t>() << " times, "
+            << v["signs"].get<size_t>() << " signs) -> " << out << "/" << v["rows_csv"].get<std::string>() << ", "
+            << out << "/" << v["report"].get<std::string>() << "\n";
+  for (auto it = v["route_aset_s"].begin(); it != v["route_aset_s"].end(); ++it)
+    for (const char* metric : {"classic", "rendered"}) {
+      if (!it.value().contains(metric)) continue;
+      const auto& t = it.value()[metric];
+      char buf[96];
+      if (t.is_number())
+        std::snprintf(buf, sizeof buf, "ASET %.2f s (first time a route point sees no sign)", t.get<double>());
+      else
+        std::snprintf(buf, sizeof buf, "every route point sees a sign at every time");
+      std::cout << "  route " << it.key() << ", " << metric << ": " << buf << "\n";
+    }
+}
+
 void runInProcess() {
   if (args.study.empty()) throw UsageError("study: give STUDY.json (or use `study submit` with --server)");
-  if (args.out.empty()) throw UsageError("study: --out DIR is required");
   const Study study = loadStudy(args.study);
+  if (args.out.empty()) args.out = "out/" + study.name;
   if (study.scene.path.empty())
     throw InputError(args.study, "/scene", "names a held scene id '" + study.scene.id +
                                                "'; only a daemon holds scenes: use --server HOST:PORT study submit");
@@ -53,12 +74,13 @@ void runInProcess() {
   const StudyRunResult r = runStudy(study, scene, tracer, cache.get(), opt);
   if (!args.quiet) bar.finish();
   std::cout << "wrote " << r.frames.size() << " frame(s) and study_stats.json to " << args.out << "\n";
+  if (r.stats.contains("visibility")) printVisibilitySummary(r.stats["visibility"], args.out);
 }
 
 const CommandRegistration reg(300, [](CLI::App& app) {
   auto* cmd = app.add_subcommand("study", "Run a study (camera path over simulation time) in-process");
   cmd->add_option("STUDY", args.study, "study JSON (smokevis-study/1, docs/study-format.md)");
-  cmd->add_option("--out", args.out, "output directory for frames and study_stats.json");
+  cmd->add_option("--out", args.out, "output directory for frames and study_stats.json (default out/<study name>)");
   cmd->add_option("--method", args.method, "override the study's method (pt, aric, ...)");
   cmd->add_option("--threads", args.threads, "worker threads (0 = all cores)");
   cmd->add_flag("--quiet", args.quiet, "no progress bar");

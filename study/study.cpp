@@ -1,5 +1,6 @@
 #include "study/study.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "study/visibility_classic.h"
 
 namespace smokevis {
 namespace fs = std::filesystem;
@@ -175,12 +177,61 @@ CacheParams parseAccuracy(const Validator& V, const json& a) {
   return p;
 }
 
-std::string readText(const std::string& path) {
+std::string readText(const std::string& path, const char* what = "the study file") {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the study file");
+  if (!in) throw InputError(path, "", std::string("cannot open ") + what);
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+StudyVisibility parseVisibility(const Validator& V, const json& v, const std::string& base_dir,
+                                const StudyLimits& limits) {
+  V.allowOnly(v, "/visibility", {"signs_routes", "rendered", "threshold", "spp", "resolution", "veiling", "frames", "exr"});
+  StudyVisibility sv;
+  sv.enabled = true;
+  if (!v.contains("signs_routes"))
+    V.fail("/visibility/signs_routes",
+           "missing: a smokevis-signs-routes/1 file (relative to the study file) or that object itself");
+  const json& sr = v["signs_routes"];
+  if (sr.is_string()) {
+    const std::string p = sr.get<std::string>();
+    if (p.empty()) V.fail("/visibility/signs_routes", "empty path");
+    if (base_dir.empty() && fs::path(p).is_relative())
+      V.fail("/visibility/signs_routes", "a relative path needs a study file to resolve against; inline the object");
+    sv.signs_routes_file = fs::path(p).is_absolute() ? p : (fs::path(base_dir) / p).lexically_normal().string();
+    try {
+      sv.signs_routes = json::parse(readText(sv.signs_routes_file, "the signs and routes file"));
+    } catch (const json::exception& e) {
+      throw InputError(sv.signs_routes_file, "", std::string("not valid JSON: ") + e.what());
+    }
+  } else if (sr.is_object()) {
+    sv.signs_routes = sr;
+    sv.signs_routes_file = V.file + " /visibility/signs_routes";
+  } else {
+    V.fail("/visibility/signs_routes", "expected a file name or a smokevis-signs-routes/1 object");
+  }
+  // Validated now: errors name the signs-and-routes file, or the study file and the path inside it.
+  try {
+    parseSignsRoutes(sv.signs_routes, sv.signs_routes_file);
+  } catch (const InputError& e) {
+    if (sr.is_string()) throw;
+    const std::string what = e.what(), prefix = InputError(e.file(), e.field(), "").what();
+    V.fail("/visibility/signs_routes" + e.field(), what.substr(std::min(what.size(), prefix.size())));
+  }
+  if (v.contains("rendered")) sv.rendered = V.boolean(v["rendered"], "/visibility/rendered");
+  if (v.contains("threshold")) sv.threshold = V.number(v["threshold"], "/visibility/threshold", 1e-4, 10);
+  if (v.contains("spp")) sv.spp = int(V.integer(v["spp"], "/visibility/spp", 1, limits.max_spp));
+  if (v.contains("resolution")) {
+    const json& r = v["resolution"];
+    if (!r.is_array() || r.size() != 2) V.fail("/visibility/resolution", "expected [width, height] in pixels");
+    sv.width = int(V.integer(r[0], "/visibility/resolution/0", 8, limits.max_width));
+    sv.height = int(V.integer(r[1], "/visibility/resolution/1", 8, limits.max_height));
+  }
+  if (v.contains("veiling")) sv.veiling = V.boolean(v["veiling"], "/visibility/veiling");
+  if (v.contains("frames")) sv.frames = V.boolean(v["frames"], "/visibility/frames");
+  if (v.contains("exr")) sv.exr = V.boolean(v["exr"], "/visibility/exr");
+  return sv;
 }
 
 }  // namespace
@@ -222,7 +273,7 @@ Study parseStudy(const json& j, const std::string& file, const std::string& base
   const Validator V{file};
   if (!j.is_object()) V.fail("", "a study is a JSON object");
   V.allowOnly(j, "", {"format", "name", "description", "scene", "camera", "times", "method", "accuracy", "spp",
-                      "seed", "resolution", "outputs"});
+                      "seed", "resolution", "outputs", "visibility"});
   if (!j.contains("format")) V.fail("/format", std::string("missing; expected \"") + kStudyFormat + "\"");
   if (V.string(j["format"], "/format") != kStudyFormat)
     V.fail("/format", std::string("unsupported format; this build reads \"") + kStudyFormat + "\"");
@@ -287,6 +338,7 @@ Study parseStudy(const json& j, const std::string& file, const std::string& base
     if (!s.outputs.exr && !s.outputs.luminance && !s.outputs.png)
       V.fail("/outputs", "every image output is switched off; enable at least one of exr, luminance, png");
   }
+  if (j.contains("visibility")) s.visibility = parseVisibility(V, j["visibility"], base_dir, limits);
   return s;
 }
 
@@ -349,6 +401,13 @@ json studyToJson(const Study& s) {
   j["outputs"] = {{"exr", s.outputs.exr}, {"luminance", s.outputs.luminance}, {"png", s.outputs.png},
                   {"stats", s.outputs.stats}};
   if (std::isfinite(s.outputs.png_exposure)) j["outputs"]["png_exposure"] = s.outputs.png_exposure;
+  if (s.visibility.enabled) {
+    const StudyVisibility& v = s.visibility;
+    j["visibility"] = {{"signs_routes", v.signs_routes}, {"rendered", v.rendered}, {"threshold", v.threshold},
+                       {"resolution", {v.width, v.height}}, {"veiling", v.veiling}, {"frames", v.frames},
+                       {"exr", v.exr}};
+    if (v.spp > 0) j["visibility"]["spp"] = v.spp;
+  }
   return j;
 }
 

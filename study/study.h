@@ -53,6 +53,23 @@ struct StudyOutputs {
   double png_exposure = std::numeric_limits<double>::quiet_NaN();  // stops; NaN = auto
 };
 
+// Optional: a visibility study (METHOD.md §5, docs/visibility-rendered.md) run after the frames
+// when the study names signs and routes: "visibility": {"signs_routes": FILE | {...}, ...}
+// (docs/study-format.md). The runner writes rows.csv, rows.json, report.html and frames/ into the
+// output folder (study/visibility_study.h, runStudyVisibility).
+struct StudyVisibility {
+  bool enabled = false;
+  nlohmann::json signs_routes;    // the smokevis-signs-routes/1 document, inlined and validated
+  std::string signs_routes_file;  // where it came from (for messages)
+  bool rendered = true;           // the rendered metric for signs that name a scene object
+  double threshold = 0.05;        // δ_c, rendered visible iff |C| >= δ_c
+  int spp = 0;                    // per sign view; 0 = the study's spp
+  int width = 64, height = 64;    // sign-view image
+  bool veiling = false;           // veiling-luminance estimate (extra paths per mask pixel)
+  bool frames = true;             // false-colour and preview PNG per row
+  bool exr = false;               // spectral EXR per row
+};
+
 struct Study {
   std::string file;      // where it came from (for messages)
   std::string base_dir;  // directory relative paths resolve against
@@ -66,6 +83,7 @@ struct Study {
   uint64_t seed = 0;
   int width = 0, height = 0;  // 0 = the scene camera's resolution
   StudyOutputs outputs;
+  StudyVisibility visibility;
 };
 
 // Limits the caller enforces (the daemon passes its configured limits; the CLI the defaults).

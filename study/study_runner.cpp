@@ -20,6 +20,7 @@
 
 #include "core/error.h"
 #include "core/film.h"
+#include "study/visibility_study.h"
 
 namespace smokevis {
 namespace fs = std::filesystem;
@@ -220,6 +221,13 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
     if (opt.on_frame) opt.on_frame(out);
     result.frames.push_back(std::move(out));
   }
+  // The visibility study, when the study names signs and routes (study/visibility_study.h).
+  json visibility;
+  if (!result.cancelled && study.visibility.enabled) {
+    visibility = runStudyVisibility(study, scene, tracer, cache, opt.out_dir, opt.threads,
+                                    [&] { return report(-1, 0); });
+    result.cancelled = visibility.is_null();
+  }
   if (!result.cancelled) report(-1, 0);
 
   std::sort(frame_stats.begin(), frame_stats.end(),
@@ -240,6 +248,7 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
   for (const char* k : {"records_created", "records_reused", "records_extended"})
     st[k] = totals.contains(k) ? totals[k] : json(0);
   st["totals"] = totals;
+  if (!visibility.is_null()) st["visibility"] = visibility;
   result.stats = st;
   if (study.outputs.stats && !result.cancelled)
     writeTextAtomically((fs::path(opt.out_dir) / "study_stats.json").string(), st.dump(2) + "\n");

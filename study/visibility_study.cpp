@@ -1,11 +1,14 @@
 #include "study/visibility_study.h"
 
+#include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <map>
 
 #include "core/error.h"
+#include "core/media.h"
 
 namespace smokevis {
 
@@ -41,9 +44,16 @@ VisibilityStudyResult runVisibilityStudy(const Scene& scene, const RayTracer& tr
       if (!signs[i].object.empty())
         surfaces[signs[i].id] = signSurfaceFromScene(scene, signs[i].object, "/signs/" + std::to_string(i) + "/object");
 
+  size_t views_total = 0, views_done = 0;
+  for (const VisibilityRow& row : result.rows) views_total += surfaces.count(row.sign);
   for (VisibilityRow& row : result.rows) {
     const auto it = surfaces.find(row.sign);
     if (it == surfaces.end()) continue;
+    if (p.progress && !p.progress(views_done, views_total)) {
+      result.cancelled = true;
+      return result;
+    }
+    ++views_done;
     SignViewParams vp = p.view;
     vp.settings.time = float(row.time_s);
     const SignView view = renderSignView(scene, tracer, it->second, row.position, vp, cache);
@@ -75,6 +85,63 @@ VisibilityStudyResult runVisibilityStudy(const Scene& scene, const RayTracer& tr
   if (!p.report_title.empty()) in.title = p.report_title;
   writeHtmlReport(in, result.report_html);
   return result;
+}
+
+ExtinctionFn sceneExtinction(const Scene& scene) {
+  return [&scene](const Vec3& p, double t) {
+    float k = 0;
+    for (const auto& m : scene.media) k += m->referenceExtinction(p, float(t));
+    return k;
+  };
+}
+
+nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const RayTracer& tracer, CacheState* cache,
+                                  const std::string& out_dir, int threads, const std::function<bool()>& keep_going) {
+  using clock = std::chrono::steady_clock;
+  const auto t0 = clock::now();
+  const StudyVisibility& v = study.visibility;
+  const SignsRoutes sr = parseSignsRoutes(v.signs_routes, v.signs_routes_file);
+  VisibilityStudyParams p;
+  p.out_dir = out_dir;
+  p.classic = sr.params;
+  p.rendered = v.rendered;
+  p.view.width = v.width;
+  p.view.height = v.height;
+  p.view.up = scene.camera.up;
+  p.view.method = study.method;
+  p.view.cache = study.params;
+  p.view.settings.spp = v.spp > 0 ? v.spp : study.spp;
+  p.view.settings.seed = study.seed;
+  p.view.settings.threads = threads;
+  p.view.contrast.threshold = v.threshold;
+  p.view.veiling = v.veiling;
+  p.write_frames = v.frames;
+  p.write_exr = v.exr;
+  p.study = {{"name", study.name},
+             {"study_file", study.file},
+             {"scene", study.scene.path.empty() ? study.scene.id : study.scene.path},
+             {"signs_routes", v.signs_routes_file},
+             {"extinction", "scene media, reference wavelength"}};
+  p.report_title = "Visibility: " + study.name;
+  if (keep_going) p.progress = [&](size_t, size_t) { return keep_going(); };
+  const VisibilityStudyResult r =
+      runVisibilityStudy(scene, tracer, sr.signs, sr.routes, study.times, sceneExtinction(scene), p, cache);
+  if (r.cancelled) return nullptr;
+
+  namespace fs = std::filesystem;
+  nlohmann::json aset = nlohmann::json::object();
+  for (const bool rendered : {false, true})
+    for (const auto& [route, t] : routeAset(routePointAset(r.rows, rendered)))
+      aset[route][rendered ? "rendered" : "classic"] = t ? nlohmann::json(*t) : nlohmann::json(nullptr);
+  return {{"rows", r.rows.size()},
+          {"signs", sr.signs.size()},
+          {"routes", sr.routes.size()},
+          {"times", study.times.size()},
+          {"rows_csv", fs::path(r.rows_csv).filename().string()},
+          {"rows_json", fs::path(r.rows_json).filename().string()},
+          {"report", fs::path(r.report_html).filename().string()},
+          {"route_aset_s", aset},
+          {"seconds", std::chrono::duration<double>(clock::now() - t0).count()}};
 }
 
 }  // namespace smokevis

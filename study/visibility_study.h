@@ -4,12 +4,14 @@
 // view of every sign that names its scene object (study/sign_view.h), the frames, rows.csv,
 // rows.json and report.html in the output folder (docs/visibility-rendered.md, "Study output
 // folder").
+#include <functional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "study/report.h"
+#include "study/study.h"
 #include "study/sign_view.h"
 #include "study/visibility_classic.h"
 
@@ -27,17 +29,33 @@ struct VisibilityStudyParams {
   // range is used for all later ones, so colours compare across times.
   FalseColourParams false_colour;
   std::string report_title;           // "" = from study["name"]
+  // Polled between sign views with (views done, views total); return false to cancel (then no
+  // rows, CSV or report are written).
+  std::function<bool(size_t, size_t)> progress;
 };
 
 struct VisibilityStudyResult {
   std::vector<VisibilityRow> rows;
   std::string rows_csv, rows_json, report_html;  // paths written
+  bool cancelled = false;
 };
 
 VisibilityStudyResult runVisibilityStudy(const Scene& scene, const RayTracer& tracer, const std::vector<Sign>& signs,
                                          const std::vector<Route>& routes, const std::vector<double>& times,
                                          const ExtinctionFn& K, const VisibilityStudyParams& params,
                                          CacheState* cache = nullptr);
+
+// The classic metric's K(p, t) from a scene: the sum over its media of the extinction at the
+// media's reference wavelength (Medium::referenceExtinction, 1/m; 0 outside every medium).
+ExtinctionFn sceneExtinction(const Scene& scene);
+
+// The visibility part of a study (Study::visibility, docs/study-format.md), called by runStudy()
+// after the frames: signs and routes from the study, K from the scene's media, the rendered views
+// with the study's method and seed, the scene camera's up, `threads` workers; rows.csv, rows.json,
+// report.html and frames/ in out_dir. Returns the summary for study_stats.json ("visibility":
+// rows, files, seconds, ASET per route by both metrics), or null if `keep_going` cancelled it.
+nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const RayTracer& tracer, CacheState* cache,
+                                  const std::string& out_dir, int threads, const std::function<bool()>& keep_going);
 
 // "t000012.5_corridor_p3_EXIT-1": a file-name-safe stem for a row's frames.
 std::string rowFrameStem(const VisibilityRow& row);

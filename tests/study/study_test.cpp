@@ -4,6 +4,10 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/media.h"
+#include "core/scene_loader.h"
+#include "study/sign_view.h"
+#include "study/visibility_classic.h"
 
 using namespace smokevis;
 using nlohmann::json;
@@ -187,4 +191,50 @@ TEST(Study, CanonicalJsonRoundTrips) {
 TEST(Study, FrameStemsSortChronologically) {
   EXPECT_EQ(frameStem(3, 12.5), "frame_0003_t012.500");
   EXPECT_LT(frameStem(9, 99.0), frameStem(10, 100.0));
+}
+
+// The visibility block: signs and routes from a file next to the study or inline, validated up front.
+TEST(StudyVisibility, ParsedValidatedAndErrorsNamed) {
+  json j = minimal();
+  j["visibility"] = json::parse(R"({"signs_routes": {"signs": [{"id": "E", "type": "emitting", "position": [0, 0, 0],
+      "omni": true}], "routes": [{"points": [[1, 0, 0]]}]}, "threshold": 0.02, "resolution": [16, 24], "spp": 3})");
+  const Study s = parseStudy(j, "s.json", "/base");
+  EXPECT_TRUE(s.visibility.enabled);
+  EXPECT_EQ(s.visibility.threshold, 0.02);
+  EXPECT_EQ(s.visibility.width, 16);
+  EXPECT_EQ(s.visibility.height, 24);
+  EXPECT_EQ(s.visibility.spp, 3);
+  EXPECT_FALSE(parseStudy(minimal(), "s.json", "/base").visibility.enabled);
+  j["visibility"]["resolution"] = json::array({16});
+  EXPECT_EQ(errorField(j), "/visibility/resolution");
+  j["visibility"].erase("resolution");
+  j["visibility"]["speed"] = 1;
+  EXPECT_EQ(errorField(j), "/visibility/speed");
+  j["visibility"].erase("speed");
+  j["visibility"].erase("signs_routes");
+  EXPECT_EQ(errorField(j), "/visibility/signs_routes");
+  // A bad sign is reported at its path inside the signs-and-routes document.
+  j["visibility"]["signs_routes"] = json::parse(R"({"signs": [{"id": "E", "type": "glowing", "position": [0, 0, 0],
+      "omni": true}], "routes": [{"points": [[1, 0, 0]]}]})");
+  EXPECT_EQ(errorField(j), "/visibility/signs_routes/signs/0/type");
+}
+
+// The bundled FDS study: its instants are the scene's smoke keyframes (the PLOT3D dumps), and its
+// signs name objects of the scene (so both metrics run for both signs).
+TEST(StudyVisibility, BundledFdsCorridorStudy) {
+  const Study s = loadStudy(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/fds-corridor/study.json");
+  ASSERT_TRUE(s.visibility.enabled);
+  const Scene scene = loadScene(s.scene.path);
+  ASSERT_EQ(scene.media.size(), 1u);
+  const auto& kfs = scene.media[0]->keyframes();
+  ASSERT_EQ(s.times.size(), kfs.size());
+  for (size_t i = 0; i < kfs.size(); ++i) EXPECT_EQ(float(s.times[i]), kfs[i].time) << i;
+  const SignsRoutes sr = parseSignsRoutes(s.visibility.signs_routes, s.visibility.signs_routes_file);
+  ASSERT_EQ(sr.signs.size(), 2u);
+  for (const Sign& sign : sr.signs) {
+    ASSERT_FALSE(sign.object.empty()) << sign.id;
+    EXPECT_NO_THROW(signSurfaceFromScene(scene, sign.object)) << sign.id;
+  }
+  ASSERT_EQ(sr.routes.size(), 1u);
+  EXPECT_EQ(sr.routes[0].points().size(), 19u);  // 0.5 ... 9.5 m every 0.5 m
 }
