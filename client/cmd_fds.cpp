@@ -1,10 +1,12 @@
 // `smokevis fds info CASE.smv` and `smokevis fds2vdb CASE.smv --out DIR`: FDS output as smoke
 // keyframes (core/fds.h, core/fds_vdb.h; docs/fds-import.md).
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <memory>
 
 #include "client/commands.h"
+#include "client/fds_convert.h"
 #include "core/error.h"
 #include "core/fds.h"
 #include "core/fds_smoke3d.h"
@@ -63,14 +65,34 @@ void printInfo(const std::string& smv, bool stats) {
   std::printf("soot SMOKE3D frames with every mesh present: %zu\n", fc.times(Source::Smoke3d).size());
 }
 
-struct Fds2VdbOptions {
-  std::string smv, out, source = "plot3d", transform = "identity";
-  double voxel = 0;
-  bool raw_walls = false;
-  std::vector<double> times;
+struct Fds2VdbOptions : FdsConvertOptions {
+  std::string out;
 };
 
 void fds2vdb(const Fds2VdbOptions& o) {
+  const auto written = convertFdsCase(o, o.out);
+  for (const auto& w : written)
+    std::printf("t = %8.2f s  %-40s %8zu voxels  max K %.4g 1/m\n", w.time, w.file.c_str(), w.active_voxels,
+                w.max_extinction);
+  std::printf("wrote %zu keyframes and %s/keyframes.json (source %s, transform %s)\n", written.size(), o.out.c_str(),
+              o.source.c_str(), o.transform.c_str());
+}
+
+}  // namespace
+
+void addFdsConvertOptions(CLI::App* cmd, FdsConvertOptions& o) {
+  cmd->add_option("--source", o.source, "plot3d (default; quantitative) or smoke3d (every frame, 8-bit)")
+      ->check(CLI::IsMember({"plot3d", "smoke3d"}));
+  cmd->add_option("--transform", o.transform,
+                  "Placement of FDS coordinates in the scene, steps separated by ';': identity (default), "
+                  "translate:x,y,z, rotate_x|y|z:deg, z_up_to_y_up, matrix:12 numbers (row-major 3x4)");
+  cmd->add_option("--voxel", o.voxel, "Voxel size in m (default: the finest FDS cell)");
+  cmd->add_option("--times", o.times, "Only the dumps nearest these times (s)")->delimiter(',');
+  cmd->add_flag("--raw-walls", o.raw_walls, "SMOKE3D: keep the ghost-cell-halved values on solid walls");
+}
+
+std::vector<fds::WrittenKeyframe> convertFdsCase(const FdsConvertOptions& o, const std::string& out_dir) {
+  using namespace smokevis::fds;
   const Source src = parseSource(o.source);
   const Placement pl = Placement::parse(o.transform);
   const FdsCase fc(o.smv, Smoke3dOptions{!o.raw_walls});
@@ -87,13 +109,10 @@ void fds2vdb(const Fds2VdbOptions& o) {
   }
   VdbOptions vo;
   vo.voxel_size = o.voxel;
-  const auto written = writeVdbKeyframes(fc, src, pl, o.out, vo, dumps);
-  for (const auto& w : written)
-    std::printf("t = %8.2f s  %-40s %8zu voxels  max K %.4g 1/m\n", w.time, w.file.c_str(), w.active_voxels,
-                w.max_extinction);
-  std::printf("wrote %zu keyframes and %s/keyframes.json (source %s, transform %s)\n", written.size(), o.out.c_str(),
-              sourceName(src), o.transform.c_str());
+  return writeVdbKeyframes(fc, src, pl, out_dir, vo, dumps);
 }
+
+namespace {
 
 const CommandRegistration reg(300, [](CLI::App& app) {
   auto* fds = app.add_subcommand("fds", "Inspect FDS (Fire Dynamics Simulator) output");
@@ -109,14 +128,7 @@ const CommandRegistration reg(300, [](CLI::App& app) {
   auto* cmd = app.add_subcommand("fds2vdb", "Convert FDS soot to OpenVDB smoke keyframes (extinction, 1/m)");
   cmd->add_option("case", o->smv, "CASE.smv")->required();
   cmd->add_option("--out", o->out, "Output directory (one .vdb per dump + keyframes.json)")->required();
-  cmd->add_option("--source", o->source, "plot3d (default; quantitative) or smoke3d (every frame, 8-bit)")
-      ->check(CLI::IsMember({"plot3d", "smoke3d"}));
-  cmd->add_option("--transform", o->transform,
-                  "Placement of FDS coordinates in the scene, steps separated by ';': identity (default), "
-                  "translate:x,y,z, rotate_x|y|z:deg, z_up_to_y_up, matrix:12 numbers (row-major 3x4)");
-  cmd->add_option("--voxel", o->voxel, "Voxel size in m (default: the finest FDS cell)");
-  cmd->add_option("--times", o->times, "Only the dumps nearest these times (s)")->delimiter(',');
-  cmd->add_flag("--raw-walls", o->raw_walls, "SMOKE3D: keep the ghost-cell-halved values on solid walls");
+  addFdsConvertOptions(cmd, *o);
   cmd->callback([o] { fds2vdb(*o); });
 });
 

@@ -2,9 +2,13 @@
 // subcommand (`smokevis --server HOST:PORT scene list`) or after it.
 //   scene load SCENE.json [--id ID] | scene load --server-path REL [--id ID] | scene list | scene unload ID
 //   keyframe add SCENE_ID FILE.vdb --time T [--medium M] [--grid G] | keyframe add ... --server-path REL
+//   keyframe add SCENE_ID --fds CASE.smv [--source plot3d|smoke3d] [--transform SPEC] [--times T,...]
 //   study submit STUDY.json [--wait --out DIR] [--priority P] [--method M] [--scene-id ID]
 //   job watch ID --out DIR | job cancel ID | job list [--all] | job status ID
 //   cache stats [SCENE_ID] | cache snapshot SCENE_ID [--name N] | cache restore SCENE_ID NAME
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -14,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "client/commands.h"
+#include "client/fds_convert.h"
 #include "client/progress_line.h"
 #include "client/remote.h"
 #include "core/digest.h"
@@ -68,6 +73,84 @@ void finishWatch(const v1::JobStatus& s, const std::string& out) {
   if (s.state() == v1::JOB_STATE_CANCELLED) throw std::runtime_error("job " + s.job_id() + " was cancelled");
   throw std::runtime_error("job " + s.job_id() + " is " + stateName(s.state()));
 }
+
+// One AddKeyframe call: the .vdb at `path` uploaded (or `server_path` on the daemon) at time t.
+v1::KeyframeInfo addKeyframe(Remote& r, const std::string& scene_id, const std::string& path,
+                             const std::string& server_path, double time, const std::string& medium,
+                             const std::string& grid) {
+  auto ctx = r.context(std::max(r.options().timeout, 600.0));
+  v1::KeyframeInfo info;
+  auto w = r.scenes().AddKeyframe(ctx.get(), &info);
+  v1::KeyframeUploadMessage m;
+  auto* b = m.mutable_begin();
+  b->set_scene_id(scene_id);
+  b->set_time(time);
+  b->set_medium(medium);
+  b->set_grid(grid);
+  b->set_server_path(server_path);
+  bool ok = true;
+  if (server_path.empty()) {
+    if (path.empty()) throw UsageError("keyframe add: give VDB or --server-path REL");
+    const uint64_t size = fs::file_size(path);
+    b->set_total_bytes(size);
+    ok = w->Write(m);
+    v1::KeyframeUploadMessage h;
+    h.mutable_file()->set_path(fs::path(path).filename().string());
+    h.mutable_file()->set_size(size);
+    h.mutable_file()->set_sha256(sha256File(path));
+    ok = ok && w->Write(h);
+    std::ifstream in(path, std::ios::binary);
+    std::string buf(256 << 10, '\0');
+    uint64_t off = 0;
+    while (ok && off < size) {
+      in.read(buf.data(), std::streamsize(buf.size()));
+      const size_t n = size_t(in.gcount());
+      if (n == 0) break;
+      v1::KeyframeUploadMessage c;
+      c.mutable_chunk()->set_offset(off);
+      c.mutable_chunk()->set_data(buf.data(), n);
+      ok = w->Write(c);
+      off += n;
+    }
+  } else {
+    ok = w->Write(m);
+  }
+  if (ok) {
+    v1::KeyframeUploadMessage e;
+    e.mutable_end();
+    w->Write(e);
+  }
+  w->WritesDone();
+  check(w->Finish(), "add keyframe " + (server_path.empty() ? path : server_path));
+  return info;
+}
+
+// `keyframe add SCENE --fds CASE.smv`: every dump of the case (core/fds_vdb.h, as `fds2vdb` writes
+// it) sent as a keyframe at its FDS time, grid "extinction", in time order. The .vdb files live in a
+// temporary directory for the duration of the uploads.
+void addFdsKeyframes(Remote& r, const std::string& scene_id, const std::string& medium, const FdsConvertOptions& o) {
+  const fs::path tmp = fs::temp_directory_path() / ("smokevis_fds_keyframes_" + std::to_string(::getpid()));
+  fs::remove_all(tmp);
+  struct Cleanup {
+    fs::path p;
+    ~Cleanup() {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  } cleanup{tmp};
+  const auto written = convertFdsCase(o, tmp.string());
+  uint64_t bytes = 0;
+  for (const auto& k : written) {
+    const v1::KeyframeInfo info = addKeyframe(r, scene_id, (tmp / k.file).string(), "", k.time, medium, "extinction");
+    bytes += info.bytes();
+    std::cout << "keyframe t=" << info.time() << " s added to scene " << scene_id << " (" << k.file << ", "
+              << info.bytes() << " bytes, max K " << k.max_extinction << " 1/m)\n";
+  }
+  std::cout << written.size() << " FDS keyframes (" << o.source << ") added to scene " << scene_id << ", " << bytes
+            << " bytes\n";
+}
+
+FdsConvertOptions fds_opts;
 
 struct Args {
   std::string path, id, server_path, medium, grid, out, method, name, job;
@@ -140,57 +223,25 @@ const CommandRegistration reg(310, [](CLI::App& app) {
   auto* add = kf->add_subcommand("add", "Add a .vdb smoke keyframe at a simulation time");
   add->add_option("SCENE_ID", a.id)->required();
   add->add_option("VDB", a.path, "the .vdb file to upload");
-  add->add_option("--time", a.time, "simulation time of the keyframe (s)")->required();
+  add->add_option("--time", a.time, "simulation time of the keyframe (s); not with --fds");
   add->add_option("--medium", a.medium, "medium name (default: the scene's first)");
   add->add_option("--grid", a.grid, "FloatGrid name in the file (default extinction, see core/media.h)");
   add->add_option("--server-path", a.server_path, "a .vdb path relative to the daemon's scene root instead");
+  add->add_option("--fds", fds_opts.smv,
+                  "an FDS case (CASE.smv): convert every dump (or those nearest --times) and send each as a keyframe "
+                  "at its FDS time (docs/fds-import.md)");
+  addFdsConvertOptions(add, fds_opts);
   addRemoteFlags(add);
   add->callback([] {
     Remote r = connect();
-    auto ctx = r.context(std::max(r.options().timeout, 600.0));
-    v1::KeyframeInfo info;
-    auto w = r.scenes().AddKeyframe(ctx.get(), &info);
-    v1::KeyframeUploadMessage m;
-    auto* b = m.mutable_begin();
-    b->set_scene_id(a.id);
-    b->set_time(a.time);
-    b->set_medium(a.medium);
-    b->set_grid(a.grid);
-    b->set_server_path(a.server_path);
-    bool ok = true;
-    if (a.server_path.empty()) {
-      if (a.path.empty()) throw UsageError("keyframe add: give VDB or --server-path REL");
-      const uint64_t size = fs::file_size(a.path);
-      b->set_total_bytes(size);
-      ok = w->Write(m);
-      v1::KeyframeUploadMessage h;
-      h.mutable_file()->set_path(fs::path(a.path).filename().string());
-      h.mutable_file()->set_size(size);
-      h.mutable_file()->set_sha256(sha256File(a.path));
-      ok = ok && w->Write(h);
-      std::ifstream in(a.path, std::ios::binary);
-      std::string buf(256 << 10, '\0');
-      uint64_t off = 0;
-      while (ok && off < size) {
-        in.read(buf.data(), std::streamsize(buf.size()));
-        const size_t n = size_t(in.gcount());
-        if (n == 0) break;
-        v1::KeyframeUploadMessage c;
-        c.mutable_chunk()->set_offset(off);
-        c.mutable_chunk()->set_data(buf.data(), n);
-        ok = w->Write(c);
-        off += n;
-      }
-    } else {
-      ok = w->Write(m);
+    if (!fds_opts.smv.empty()) {
+      if (!a.path.empty() || !a.server_path.empty() || a.time >= 0 || !a.grid.empty())
+        throw UsageError("keyframe add --fds: the case gives the files, times and grid; drop VDB, --server-path, --time, --grid");
+      addFdsKeyframes(r, a.id, a.medium, fds_opts);
+      return;
     }
-    if (ok) {
-      v1::KeyframeUploadMessage e;
-      e.mutable_end();
-      w->Write(e);
-    }
-    w->WritesDone();
-    check(w->Finish(), "add keyframe");
+    if (a.time < 0) throw UsageError("keyframe add: --time T is required (or use --fds CASE.smv)");
+    const v1::KeyframeInfo info = addKeyframe(r, a.id, a.path, a.server_path, a.time, a.medium, a.grid);
     std::cout << "keyframe t=" << info.time() << " s added to scene " << a.id << " (" << info.bytes() << " bytes)\n";
   });
 
