@@ -182,6 +182,24 @@ bool AricCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_
   return true;
 }
 
+bool AricCache::lookupRelaxed(const Vec3& p, const Vec3& n, Spectrum* E) const {
+  AricLookupParams relaxed = lp_;
+  relaxed.zone_scale = kIndexScale;
+  float wsum = 0;
+  Spectrum acc(0.0f);
+  index_.forEachContaining(p, [&](uint32_t id) {
+    float w;
+    Spectrum v;
+    if (aricContribution(records_[id], p, n, relaxed, &w, &v)) {
+      wsum += w;
+      acc += v;
+    }
+  });
+  if (!(wsum > 0)) return false;
+  *E = acc / wsum;
+  return true;
+}
+
 bool AricCache::covered(const Vec3& p, const Vec3& n) const {
   bool any = false;
   index_.forEachContaining(p, [&](uint32_t id) {
@@ -220,7 +238,7 @@ struct Candidate {
 
 FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                     tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress) {
-  const PathTracer pt(scene, tracer);
+  const PathTracer pt(scene, tracer, s_.time);
   const int W = camera.width;
   const auto batches = coarseToFineBatches(camera.width, camera.height);
   std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
@@ -264,7 +282,7 @@ FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer,
 
 FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
                                   const std::vector<Vec3>& n, tbb::task_arena& arena, AricCreateStats* st) {
-  const PathTracer pt(scene, tracer);
+  const PathTracer pt(scene, tracer, s_.time);
   std::vector<std::vector<uint32_t>> batches(1);
   for (uint32_t i = 0; i < p.size(); ++i) batches[0].push_back(i);
   std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};

@@ -30,6 +30,7 @@ struct AricSettings {
   int vis_indirect = 16;            // indirect sources whose visibility the rho test checks
   float pixel_floor = 1.5f;         // r_floor = max(rmin, pixel_floor pixel footprints) when filling from a camera
   uint64_t seed = 0;
+  float time = 0.0f;                // simulation time of the smoke (scenes with media: record paths see it)
 };
 
 struct AricCreateStats {
@@ -49,6 +50,8 @@ class AricCache {
 
   // Interpolated irradiance at (p, n); false if no record covers the point.
   bool lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum = nullptr) const;
+  // The render's second try for a point no zone covers: zones grown x1.5 (false if still none).
+  bool lookupRelaxed(const Vec3& p, const Vec3& n, Spectrum* E) const;
   bool covered(const Vec3& p, const Vec3& n) const;
 
   void insert(AricRecord&& R);

@@ -35,6 +35,7 @@ void validate(const CacheParams& p) {
   if (!(p.a > 0) || !std::isfinite(p.a)) throw InputError("", "a", "must be a finite number > 0 (e.g. 0.2)");
   if (p.record_samples < 12) throw InputError("", "record-samples", "need at least 12 hemisphere samples per record");
   if (p.rmin > 0 && p.rmax > 0 && p.rmax < p.rmin) throw InputError("", "rmax", "must be >= rmin");
+  if (!(p.chi > 0) || !std::isfinite(p.chi)) throw InputError("", "chi", "must be a finite number > 0 (e.g. 0.05)");
 }
 
 std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {
@@ -69,6 +70,8 @@ WardCache& wardOf(CacheState& st, const std::string& method, const Scene& scene,
   return *c;
 }
 }  // namespace
+
+void validateCacheParams(const CacheParams& p) { validate(p); }
 
 MethodResult renderCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
                           const Camera& camera, const RenderSettings& settings, const CacheParams& params,

@@ -11,6 +11,7 @@
 
 #include "cache/aric_cache.h"
 #include "cache/render_methods.h"
+#include "cache/volume_cache.h"
 #include "cache/ward_cache.h"
 
 namespace smokevis {
@@ -20,6 +21,10 @@ struct CacheState {
   std::string aric_key, mdic_key, hmdic_key;
   std::unique_ptr<AricCache> aric;
   std::unique_ptr<WardCache> mdic, hmdic;
+  // Volume ARIC records of scenes with media (cache/volume_methods.cpp). The cache holds references
+  // to the scene and tracer it was built for; its key names them, so another scene rebuilds it.
+  std::string volume_key;
+  std::unique_ptr<VolumeCache> volume;
 };
 
 // The caches' render / sensor entry points (called by render_methods.cpp for aric, mdic, hmdic).
@@ -30,6 +35,16 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
                                            const std::vector<Sensor>& sensors, int samples,
                                            const RenderSettings& settings, const CacheParams& params,
                                            CacheState* state, nlohmann::json* stats);
+
+// `--method aric` on a scene with media (cache/volume_methods.cpp): surface ARIC records (whose
+// sample paths see the smoke) for the surface term, volume ARIC records for the medium; the image is
+// integrated along each camera ray from records only. Called by renderWithMethod.
+MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                 const RenderSettings& settings, const CacheParams& params, CacheState* state,
+                                 const ProgressCallback& progress);
+// Throws InputError for parameters out of range (rho, alpha-max, a, record-samples, rmin/rmax, chi).
+void validateCacheParams(const CacheParams& p);
+VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& settings);
 
 // Settings of each cache from the user's parameters and the scene's scale.
 AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed);

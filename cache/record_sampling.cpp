@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "core/media.h"
+
 namespace smokevis {
 
 void hemisphereResolution(int samples, int* M, int* N) {
@@ -85,6 +87,18 @@ Vec3 emitterNormal(const Scene& scene, const Light& light, const Vec3& y) {
 }
 }  // namespace
 
+// Smoke between the record and a light ([choice], docs/method.md): the source's intensity carries the
+// transmittance tau(x_R, x_i) from the record (deterministic optical depth), frozen over the zone as
+// the visibility of indirect sources is.
+static void attenuate(const PathTracer& pt, const Scene& scene, const Vec3& o, const EquivalentSource& s,
+                      Spectrum* I) {
+  if (!pt.hasMedia()) return;
+  const Vec3 end = s.kind == EqKind::Directional
+                       ? o + s.pos * (2.0f * length(scene.bounds().diagonal()) + distance(o, scene.bounds().center()) + 1.0f)
+                       : s.pos;
+  *I *= exp(opticalDepth(scene.media, o, end, pt.time()) * -1.0f);
+}
+
 Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, const Vec3& n, int samples,
                       uint64_t seed, uint64_t stream, EquivalentSources* eq, double* var_lux, uint64_t* rays) {
   Spectrum E(0.0f);
@@ -121,6 +135,7 @@ Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, c
         vis = dot(n, l.position - p) > 0 && tracer.visible(o, l.position);
       }
       s.visible_at_origin = vis;
+      attenuate(pt, scene, o, s, &s.I);
       if (vis) E += eq->term(s, p, n);
       eq->add(s);
     }
@@ -168,6 +183,7 @@ Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, c
         s.I = x.E * (x.distance * x.distance / (c * ce) * inv);
         s.visible_at_origin = tracer.visible(o, x.target);
       }
+      attenuate(pt, scene, o, s, &s.I);
       if (s.I.isFinite()) {
         if (s.visible_at_origin) {
           const Spectrum t = eq->term(s, p, n);

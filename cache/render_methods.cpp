@@ -34,6 +34,8 @@ MethodResult renderWithMethod(const std::string& method, const Scene& scene, con
                               const Camera& camera, const RenderSettings& settings, const CacheParams& params,
                               CacheState* state, const ProgressCallback& progress) {
   requireKnown(method);
+  if (method == "aric" && !scene.media.empty())
+    return renderAricWithMedia(scene, tracer, camera, settings, params, state, progress);
   if (isCacheMethod(method)) return renderCached(method, scene, tracer, camera, settings, params, state, progress);
   MethodResult r;
   RenderStats st;
@@ -51,7 +53,7 @@ std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTrac
                                                const std::vector<Sensor>& sensors, int samples,
                                                const RenderSettings& settings, nlohmann::json* stats) {
   const auto t0 = std::chrono::steady_clock::now();
-  const PathTracer pt(scene, tracer);
+  const PathTracer pt(scene, tracer, settings.time);
   std::vector<SensorResult> out(sensors.size());
   const int N = std::max(1, samples);
   std::atomic<uint64_t> rays{0}, rejected{0};

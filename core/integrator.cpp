@@ -36,8 +36,10 @@ Vec3 sampleCosineHemisphere(Vec2 u) {
   return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
 }
 
-PathTracer::PathTracer(const Scene& scene, const RayTracer& tracer)
-    : scene_(scene), tracer_(tracer), lights_(scene) {}
+PathTracer::PathTracer(const Scene& scene, const RayTracer& tracer, float time)
+    : scene_(scene), tracer_(tracer), lights_(scene), time_(time) {
+  if (!scene.media.empty()) vol_ = std::make_shared<const VolPathTracer>(scene, tracer, time);
+}
 
 Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const {
   const float u_select = sampler.get1D();
@@ -48,13 +50,30 @@ Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampl
   ++*rays;
   const bool vis = ls.infinite ? !tracer_.occluded(Ray{o, ls.wi, kInfinity}) : tracer_.visible(o, ls.target);
   if (!vis) return Spectrum(0.0f);
-  if (mis && !ls.delta) return ls.E * powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
-  return ls.E;
+  Spectrum E = ls.E;
+  if (vol_) {  // smoke: unbiased transmittance (tracking stream keyed by this sample's numbers)
+    const Vec3 end = ls.infinite ? o + ls.wi * (2.0f * length(scene_.bounds().diagonal()) +
+                                                distance(o, scene_.bounds().center()) + 1.0f)
+                                 : ls.target;
+    TrackingRng rng(mixBits((uint64_t(u_select * 16777216.0f) << 40) ^ (uint64_t(u.x * 16777216.0f) << 20) ^
+                            uint64_t(u.y * 16777216.0f)),
+                    0x7472ull);
+    E *= transmittance(scene_.media, o, end, time_, rng);
+  }
+  if (mis && !ls.delta) return E * powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
+  return E;
 }
 
 Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays, const PathStart& start,
                         SurfaceHit* first_hit, bool* hit_anything) const {
   if (hit_anything) *hit_anything = false;
+  if (vol_) {
+    VolPathFirst f;
+    const Spectrum L = vol_->Li(camera_ray, sampler, rays, start, (first_hit || hit_anything) ? &f : nullptr);
+    if (hit_anything) *hit_anything = f.has_hit;
+    if (first_hit && f.has_hit) *first_hit = f.hit;
+    return L;
+  }
   Spectrum L(0.0f), beta(1.0f);
   Ray ray = camera_ray;
   float prev_pdf = start.prev_pdf;  // solid-angle pdf of the BSDF sample that made `ray` (0: none)

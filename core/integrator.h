@@ -17,6 +17,7 @@
 // dimension of every decision is fixed whatever the path did before it.
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "core/film.h"
@@ -26,7 +27,8 @@
 
 namespace smokevis {
 
-class Sampler;  // core/sampler.h
+class Sampler;        // core/sampler.h
+class VolPathTracer;  // core/volpath.h
 
 struct RenderSettings {
   int spp = 16;
@@ -70,7 +72,12 @@ class PathTracer {
  public:
   static constexpr uint32_t kDimsPerBounce = 6;  // light select (1), light point (2), BSDF (2), RR (1)
 
-  PathTracer(const Scene& scene, const RayTracer& tracer);
+  // With participating media in the scene (scene.media non-empty), Li() delegates to the volumetric
+  // path tracer (core/volpath.h) at simulation time `time`, and light samples (directIrradiance, the
+  // NEE of irradianceSample) are weighted by an unbiased transmittance estimate: every user of
+  // PathTracer (the surface caches' record samples, sensors) then sees the smoke. Without media none
+  // of that code runs.
+  explicit PathTracer(const Scene& scene, const RayTracer& tracer, float time = 0.0f);
   // Spectral radiance arriving at ray.o along -ray.d (emission seen directly included), unbiased.
   // ray.d must be unit length. `rays` is incremented by the number of rays cast. Optionally returns
   // the first hit (*hit_anything = false when the ray escaped).
@@ -91,6 +98,8 @@ class PathTracer {
   }
   const LightSampler& lightSampler() const { return lights_; }
   const RayTracer& tracer() const { return tracer_; }
+  float time() const { return time_; }
+  bool hasMedia() const { return vol_ != nullptr; }
 
  private:
   // One NEE sample at p (n facing the receiving side): E_s * V * (MIS weight if `mis`).
@@ -98,6 +107,8 @@ class PathTracer {
   const Scene& scene_;
   const RayTracer& tracer_;
   LightSampler lights_;
+  float time_ = 0.0f;
+  std::shared_ptr<const VolPathTracer> vol_;  // set iff scene.media is non-empty
 };
 
 // Cosine-weighted direction on the hemisphere around +z (Malley's method on Shirley & Chiu's

@@ -43,10 +43,11 @@ bool VolPathTracer::sampleLight(const Vec3& p, const Vec3& n, float u_select, Ve
   return !Tr->isBlack();
 }
 
-Spectrum VolPathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays, float prev_pdf_in) const {
+Spectrum VolPathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays, const PathStart& start,
+                           VolPathFirst* first) const {
   Spectrum L(0.0f), beta(1.0f);
   Ray ray = camera_ray;
-  float prev_pdf = prev_pdf_in;  // solid-angle pdf of the direction of `ray` (0: camera / none)
+  float prev_pdf = start.prev_pdf;  // solid-angle pdf of the direction of `ray` (0: camera / none)
   const uint32_t dim0 = sampler.dimension();
   int scatterings = 0;
   for (uint32_t depth = 0;; ++depth) {
@@ -61,6 +62,20 @@ Spectrum VolPathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* ra
     ++*rays;
     const bool has_hit = tracer_.intersect(ray, &hit);
     const MediumEvent ev = sampleFreeFlight(scene_.media, ray, has_hit ? hit.t : kInfinity, time_, rng, beta, L);
+    if (depth == 0 && first) {
+      *first = VolPathFirst{};
+      first->has_hit = has_hit;
+      if (has_hit) first->hit = hit;
+      if (ev.kind == MediumEvent::Scattered) {
+        first->kind = VolPathFirst::Medium;
+        first->p = ev.p;
+        first->t = ev.t;
+      } else if (ev.kind == MediumEvent::Escaped && has_hit) {
+        first->kind = VolPathFirst::Surface;
+        first->p = hit.p;
+        first->t = hit.t;
+      }
+    }
     if (ev.kind == MediumEvent::Absorbed) break;
 
     if (ev.kind == MediumEvent::Scattered) {
@@ -85,7 +100,8 @@ Spectrum VolPathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* ra
       const Vec3 wo = -ray.d;
       if (hit.light >= 0) {
         const Spectrum Le = areaRadiance(scene_.lights[hit.light], hit.ng, wo);
-        if (!Le.isBlack()) {
+        if (depth == 0 && first) first->Le = beta * Le;
+        if (!Le.isBlack() && (depth > 0 || start.first_emission)) {
           float w = 1.0f;
           if (prev_pdf > 0) w = powerHeuristic(prev_pdf, lights_.pdfSolidAngle(hit.tri, hit.t, std::fabs(dot(hit.ng, wo))));
           L += beta * Le * w;

@@ -29,6 +29,16 @@ namespace smokevis {
 
 class Sampler;
 
+// What the first segment of a path met (for the caches, which turn it into an equivalent source).
+struct VolPathFirst {
+  enum Kind : uint8_t { None, Surface, Medium } kind = None;  // the first real event
+  Vec3 p;                 // its position
+  float t = 0;            // its distance along the first ray
+  bool has_hit = false;   // the first ray hit a surface (geometric, whether or not smoke scattered first)
+  SurfaceHit hit;         // that hit
+  Spectrum Le{0.0f};      // kind == Surface: emission seen there times the path weight (tau)
+};
+
 class VolPathTracer {
  public:
   static constexpr uint32_t kDimsPerBounce = 8;
@@ -41,10 +51,19 @@ class VolPathTracer {
   // Spectral radiance arriving at ray.o along -ray.d (ray.d unit), unbiased; `rays` counts ray casts.
   // prev_pdf > 0: the ray was sampled at a diffuse surface with that solid-angle pdf (MIS with NEE
   // done at its origin).
-  Spectrum Li(const Ray& ray, Sampler& sampler, uint64_t* rays, float prev_pdf = 0.0f) const;
+  Spectrum Li(const Ray& ray, Sampler& sampler, uint64_t* rays, float prev_pdf = 0.0f) const {
+    PathStart s;
+    s.prev_pdf = prev_pdf;
+    return Li(ray, sampler, rays, s, nullptr);
+  }
+  // As above, with PathStart (first_emission = false: surface emission at the first vertex is left
+  // out, so that a cache can estimate it as direct light; volume emission is always counted, no
+  // cache samples it apart) and what the first segment met.
+  Spectrum Li(const Ray& ray, Sampler& sampler, uint64_t* rays, const PathStart& start, VolPathFirst* first) const;
   // Spectral irradiance at surface point p with unit normal n, one sample (NEE + pi Li(cosine)).
   Spectrum irradianceSample(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays) const;
   float time() const { return time_; }
+  const LightSampler& lightSampler() const { return lights_; }
 
  private:
   // NEE at a point: light sample weighted by visibility x transmittance. n = 0 for a volume point.

@@ -1,0 +1,138 @@
+// `--method aric` on a scene with media (METHOD.md 2-3, issue 7): surface ARIC records for the
+// surfaces, volume ARIC records for the smoke, rendering from records only:
+//   L(pixel) = sum_j T_j (1 - e^{-sigma_t dt}) sigma_s/sigma_t phi(x_j)/4pi  +  T(x_s) L_s(x_s),
+//   L_s = L_e + rho/pi E(x_s)   (E interpolated from the surface records, whose sample paths and
+//   light samples see the smoke: core/integrator.h PathTracer with media, cache/record_sampling.h).
+#include <chrono>
+#include <sstream>
+
+#include "cache/cache_state.h"
+
+namespace smokevis {
+
+VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& settings) {
+  VolumeCacheParams v;
+  v.chi = float(p.chi);
+  v.rho = float(p.rho);
+  v.rmin = float(p.rmin);
+  v.rmax = float(p.rmax);
+  v.record_samples = std::max(12, p.record_samples);
+  v.direct_samples = std::max(8, p.record_samples / 4);
+  v.time = settings.time;
+  v.seed = settings.seed;
+  return v;
+}
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Records depend on the time only when some medium has keyframes (the smoke moves).
+bool timeVarying(const Scene& scene) {
+  for (const auto& m : scene.media)
+    if (m->keyframes().size() > 1) return true;
+  return false;
+}
+
+std::string keyOf(const char* what, const Scene& scene, const RayTracer& tracer, const CacheParams& p,
+                  const RenderSettings& rs) {
+  std::ostringstream o;
+  o << what << ' ' << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples
+    << ' ' << p.chi << ' ' << rs.seed << ' ' << static_cast<const void*>(&scene) << ' '
+    << static_cast<const void*>(&tracer);
+  if (timeVarying(scene)) o << " t=" << rs.time;
+  return o.str();
+}
+
+}  // namespace
+
+MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                 const RenderSettings& settings, const CacheParams& params, CacheState* state,
+                                 const ProgressCallback& progress) {
+  validateCacheParams(params);
+  std::shared_ptr<CacheState> local;
+  if (!state) {
+    local = makeCacheState();
+    state = local.get();
+  }
+  std::lock_guard<std::mutex> lock(state->mutex);
+  const auto t0 = std::chrono::steady_clock::now();
+  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+
+  // Surface records (fill 0..0.4 of the progress).
+  const std::string ak = keyOf("aric+media", scene, tracer, params, settings);
+  if (!state->aric || state->aric_key != ak) {
+    AricSettings as = aricSettingsFor(scene, params, settings.seed);
+    as.time = settings.time;
+    state->aric = std::make_unique<AricCache>(scene, as);
+    state->aric_key = ak;
+  }
+  AricCache& surf = *state->aric;
+  AricCreateStats cs;
+  ProgressCallback fill_progress;
+  if (progress) fill_progress = [&progress](double f) { return progress(0.4 * f); };
+  const FillStats fs = surf.fillFromCamera(scene, tracer, camera, arena, &cs, fill_progress);
+  const double surface_fill_s = since(t0);
+
+  // Volume records.
+  const std::string vk = keyOf("volume", scene, tracer, params, settings);
+  if (!state->volume || state->volume_key != vk) {
+    state->volume = std::make_unique<VolumeCache>(scene, tracer, volumeParamsFor(params, settings));
+    state->volume_key = vk;
+  }
+  VolumeCache& vol = *state->volume;
+  if (progress && !progress(0.4)) return {};
+  const size_t vol_before = vol.records().size();
+  VolumeCacheStats vst;
+  vol.fill(camera, arena, &vst);
+  const double fill_s = since(t0);
+  if (progress && !progress(0.7)) return {};
+
+  // Render: volume records along the ray, surface records at its end.
+  std::atomic<uint64_t> surface_misses{0};
+  const SurfaceTermFn surface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng&, uint64_t*) {
+    Spectrum L(0.0f);
+    if (h.light >= 0) L += areaRadiance(scene.lights[h.light], h.ng, wo);
+    if (h.material >= scene.materials.size()) return L;
+    const Spectrum& rho = scene.materials[h.material].reflectance;
+    if (rho.isBlack()) return L;
+    Spectrum E(0.0f);
+    if (!surf.lookup(h.p, n, &E) && !surf.lookupRelaxed(h.p, n, &E)) {
+      ++surface_misses;
+      return L;
+    }
+    return L + rho * E * kInvPi;
+  };
+  MethodResult r;
+  r.image = vol.render(camera, settings, arena, surface, &vst);
+  if (!params.records_png.empty()) surf.writeRecordsPng(r.image, camera, tracer, params.records_png);
+  if (progress) progress(1.0);
+  r.stats = {{"method", "aric"},
+             {"wall_seconds", since(t0)},
+             {"fill_seconds", fill_s},
+             {"surface_fill_seconds", surface_fill_s},
+             {"volume_fill_seconds", vst.fill_seconds},
+             {"render_seconds", vst.render_seconds},
+             {"rays", cs.rays + vst.rays},
+             {"records", surf.records().size()},
+             {"records_created", fs.inserted},
+             {"records_discarded", fs.computed - fs.inserted - fs.rejected},
+             {"volume_records", vol.records().size()},
+             {"volume_records_created", vol.records().size() - vol_before},
+             {"bytes_per_record", sizeof(AricRecord)},
+             {"bytes_per_volume_record", VolumeRecord::bytes()},
+             {"cache_memory_bytes", surf.memoryBytes() + vol.memoryBytes()},
+             {"render_misses", surface_misses.load()},
+             {"volume_render_misses", vst.render_misses},
+             {"volume_render_relaxed", vst.render_relaxed},
+             {"volume_render_points", vst.render_points},
+             {"volume_segments", vst.segments},
+             {"volume_segments_skipped", vst.segments_skipped},
+             {"axes_cut_by_rho", cs.axes_cut},
+             {"nonfinite_rejected", cs.nonfinite + fs.rejected + vst.rejected_nonfinite}};
+  return r;
+}
+
+}  // namespace smokevis
