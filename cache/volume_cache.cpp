@@ -13,6 +13,15 @@ namespace smokevis {
 
 namespace {
 
+constexpr float kIndexGrow = 2.0f;  // index boxes cover the zones grown x2 (render's second try)
+
+Bounds3 grownBox(const Bounds3& b, const Vec3& p, float g) {
+  Bounds3 r;
+  r.lo = p + (b.lo - p) * g;
+  r.hi = p + (b.hi - p) * g;
+  return r;
+}
+
 float luminanceOf(const Spectrum& s) { return float(photometric(s)); }
 
 Vec3 uniformSphere(float u1, float u2) {
@@ -235,6 +244,15 @@ VolumeCache::VolumeCache(const Scene& scene, const RayTracer& tracer, const Volu
   extent_ = std::max({d.x, d.y, d.z, 1e-3f});
   rmin_ = params.rmin > 0 ? params.rmin : 0.005f * extent_;
   rmax_ = params.rmax > 0 ? params.rmax : 0.32f * extent_;
+  Bounds3 world = all;
+  if (world.empty()) {
+    world.expand({-1, -1, -1});
+    world.expand({1, 1, 1});
+  }
+  const float m = kIndexGrow * rmax_ * 1.1f + 1e-3f;
+  world.lo = world.lo - Vec3{m, m, m};
+  world.hi = world.hi + Vec3{m, m, m};
+  index_.reset(world);
 }
 
 void VolumeCache::coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma_t) const {
@@ -419,24 +437,38 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
 
 void VolumeCache::insert(VolumeRecord r) {
   r.id = uint32_t(records_.size());
-  boxes_.push_back(r.bounds());
+  const Bounds3 b = r.bounds();
+  boxes_.push_back(b);
+  index_.insert(r.id, grownBox(b, r.p, kIndexGrow));
+  phi_lum_sum_ += luminanceOf(r.phi);
   records_.push_back(r);
 }
 
 std::vector<uint32_t> VolumeCache::candidates(const Ray& ray, float t0, float t1, float grow) const {
+  // Index query per piece of the segment (pieces about r_max long, so each box stays small), then
+  // the exact (grown) zone box against the ray. Sorted ids: the same order as a scan.
   std::vector<uint32_t> c;
+  if (!(t1 > t0) || records_.empty()) return c;
+  const int pieces = std::clamp(int(std::ceil((t1 - t0) / std::max(rmax_, 1e-6f))), 1, 256);
+  const float dt = (t1 - t0) / float(pieces);
+  for (int i = 0; i < pieces; ++i) {
+    Bounds3 q;
+    q.expand(ray.at(t0 + dt * float(i)));
+    q.expand(ray.at(t0 + dt * float(i + 1)));
+    const std::vector<uint32_t> ids = index_.overlapping(q);
+    c.insert(c.end(), ids.begin(), ids.end());
+  }
+  std::sort(c.begin(), c.end());
+  c.erase(std::unique(c.begin(), c.end()), c.end());
   Ray r = ray;
   r.tmax = t1;
-  for (uint32_t i = 0; i < boxes_.size(); ++i) {
+  size_t k = 0;
+  for (uint32_t i : c) {
     float a, b;
-    Bounds3 bx = boxes_[i];
-    if (grow != 1.0f) {
-      const Vec3 p = records_[i].p;
-      bx.lo = p + (bx.lo - p) * grow;
-      bx.hi = p + (bx.hi - p) * grow;
-    }
-    if (bx.intersect(r, &a, &b) && b >= t0) c.push_back(i);
+    const Bounds3 bx = grow != 1.0f ? grownBox(boxes_[i], records_[i].p, std::min(grow, kIndexGrow)) : boxes_[i];
+    if (bx.intersect(r, &a, &b) && b >= t0) c[k++] = i;
   }
+  c.resize(k);
   return c;
 }
 
@@ -480,8 +512,10 @@ bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, 
 
 bool VolumeCache::fluence(const Vec3& p, Spectrum* phi) const {
   std::vector<uint32_t> all;
-  for (uint32_t i = 0; i < boxes_.size(); ++i)
+  index_.forEachContaining(p, [&](uint32_t i) {
     if (boxes_[i].contains(p)) all.push_back(i);
+  });
+  std::sort(all.begin(), all.end());
   return fluenceFrom(all, p, phi);
 }
 
@@ -560,9 +594,7 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
       for (int j = j0; j <= j1; ++j) cov[j] = 1;
     }
   }
-  double mean_rec = 0;
-  for (const auto& r : records_) mean_rec += luminanceOf(r.phi);
-  if (!records_.empty()) mean_rec /= double(records_.size());
+  const double mean_rec = records_.empty() ? 0.0 : phi_lum_sum_ / double(records_.size());
   TrackingRng rng(hashCombine(params_.seed ^ 0x50524f4245ULL, key), 9);
   double total = 0, unc = 0;
   for (int j = 0; j < K; ++j) {

@@ -40,6 +40,7 @@
 
 #include <tbb/task_arena.h>
 
+#include "cache/record_index.h"
 #include "cache/volume_record.h"
 #include "core/camera.h"
 #include "core/film.h"
@@ -142,7 +143,9 @@ class VolumeCache {
   const VolumeCacheParams& params() const { return params_; }
   // sigma_s and sigma_t of all media at p.
   void coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma_t) const;
-  size_t memoryBytes() const { return records_.size() * VolumeRecord::bytes(); }
+  size_t memoryBytes() const {
+    return records_.capacity() * VolumeRecord::bytes() + boxes_.capacity() * sizeof(Bounds3) + index_.memoryBytes();
+  }
 
  private:
   struct Segment {
@@ -163,7 +166,11 @@ class VolumeCache {
   VolumePathTracer vpt_;
   float rmin_ = 0, rmax_ = 0, extent_ = 1;
   std::vector<VolumeRecord> records_;
-  std::vector<Bounds3> boxes_;
+  std::vector<Bounds3> boxes_;   // each record's zone box (exact)
+  // Octree over the zone boxes grown x kIndexGrow around x_R (the render's relaxed second try), so
+  // point and ray-segment queries do not scan every record.
+  RecordIndex index_;
+  double phi_lum_sum_ = 0;      // sum of Y(phi) over the records (the probe's floor)
 };
 
 }  // namespace smokevis

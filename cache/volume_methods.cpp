@@ -42,7 +42,11 @@ std::string keyOf(const char* what, const Scene& scene, const RayTracer& tracer,
   o << what << ' ' << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples
     << ' ' << p.chi << ' ' << rs.seed << ' ' << static_cast<const void*>(&scene) << ' '
     << static_cast<const void*>(&tracer);
-  if (timeVarying(scene)) o << " t=" << rs.time;
+  if (timeVarying(scene)) {  // the smoke state: the time and every keyframe (the daemon may add one)
+    o << " t=" << rs.time;
+    for (const auto& m : scene.media)
+      for (const auto& k : m->keyframes()) o << ' ' << k.time;
+  }
   return o.str();
 }
 
