@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cache/equivalent_sources.h"
+#include "cache/record_codec.h"
 #include "cache/record_sampling.h"
 #include "cache/taylor_fit.h"
 
@@ -280,6 +281,53 @@ FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer,
   return fs;
 }
 
+FillStats AricCache::fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                           const RenderSettings& rs, tbb::task_arena& arena, AricCreateStats* st,
+                                           const ProgressCallback& progress) {
+  const PathTracer pt(scene, tracer);
+  const int W = camera.width, spp = std::max(1, rs.spp);
+  const auto batches = renderSampleBatches(camera.width, camera.height, spp);
+  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
+  auto candidate = [&](uint64_t key) {
+    Candidate c;
+    const uint32_t pix = uint32_t(key / uint64_t(spp));
+    Sampler sampler(rs.seed);
+    const Ray ray = cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
+    const PrimaryHit h = tracePrimary(tracer, ray);
+    if (!h.valid) return c;
+    c.p = h.hit.p;
+    c.n = h.n;
+    c.floor = std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t));
+    c.key = (uint64_t(2) << 40) + key;
+    c.valid = true;
+    return c;
+  };
+  auto needs = [&](uint64_t key) {
+    const Candidate c = candidate(key);
+    ++rays;
+    return c.valid && !covered(c.p, c.n);
+  };
+  auto make = [&](uint64_t key, AricRecord* R) {
+    const Candidate c = candidate(key);
+    AricCreateStats s;
+    const bool ok = createRecord(scene, pt, c.p, c.n, c.key, std::min(c.floor, s_.rmax), R, &s);
+    rays += s.rays + 1;
+    nonfinite += s.nonfinite;
+    cut += s.axes_cut;
+    return ok;
+  };
+  auto still = [&](uint64_t key) {
+    const Candidate c = candidate(key);
+    return !covered(c.p, c.n);
+  };
+  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena, progress);
+  st->rays += rays;
+  st->nonfinite += nonfinite;
+  st->axes_cut += cut;
+  return fs;
+}
+
 FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
                                   const std::vector<Vec3>& n, tbb::task_arena& arena, AricCreateStats* st) {
   const PathTracer pt(scene, tracer, s_.time);
@@ -353,6 +401,91 @@ void AricCache::writeRecordsPng(const Image& image, const Camera& camera, const 
     drawDot(rgb, W, H, cx, cy, 1, dot_c);
   }
   writePngRgb8(rgb, W, H, path);
+}
+
+// Payload layout (little endian): u32 layout version 1; settings; index world box; u64 count; per
+// record p, n, u, v, len[8], E, G1[8], G2[8], Grot1[8], Grot2[8], E_stderr_lux, id.
+namespace {
+constexpr uint32_t kAricPayloadVersion = 1;
+constexpr size_t kAricRecordBytes = 4 * (12 + 8 + 33 * kSpectrumBands + 2);
+}  // namespace
+
+void AricCache::serialize(RecordWriter& w) const {
+  w.u<uint32_t>(kAricPayloadVersion);
+  w.f(s_.rho);
+  w.f(s_.alpha_max);
+  w.f(s_.rmin);
+  w.f(s_.rmax);
+  w.u<int32_t>(s_.samples);
+  w.u<int32_t>(s_.direct_samples);
+  w.u<int32_t>(s_.rho_samples);
+  w.u<int32_t>(s_.vis_indirect);
+  w.f(s_.pixel_floor);
+  w.u<uint64_t>(s_.seed);
+  w.box(index_.world());
+  w.u<uint64_t>(records_.size());
+  for (const AricRecord& R : records_) {
+    w.vec(R.p);
+    w.vec(R.n);
+    w.vec(R.u);
+    w.vec(R.v);
+    for (float l : R.len) w.f(l);
+    w.spectrum(R.E);
+    for (const Spectrum& g : R.G1) w.spectrum(g);
+    for (const Spectrum& g : R.G2) w.spectrum(g);
+    for (const Spectrum& g : R.Grot1) w.spectrum(g);
+    for (const Spectrum& g : R.Grot2) w.spectrum(g);
+    w.f(R.E_stderr_lux);
+    w.u<uint32_t>(R.id);
+  }
+}
+
+std::unique_ptr<AricCache> AricCache::deserialize(RecordReader& r) {
+  const uint32_t version = r.u<uint32_t>();
+  if (version != kAricPayloadVersion)
+    r.fail("ARIC record layout " + std::to_string(version) + " (this build reads " +
+           std::to_string(kAricPayloadVersion) + ")");
+  auto c = std::make_unique<AricCache>();
+  AricSettings& s = c->s_;
+  s.rho = r.f();
+  s.alpha_max = r.f();
+  s.rmin = r.f();
+  s.rmax = r.f();
+  s.samples = int(r.u<int32_t>());
+  s.direct_samples = int(r.u<int32_t>());
+  s.rho_samples = int(r.u<int32_t>());
+  s.vis_indirect = int(r.u<int32_t>());
+  s.pixel_floor = r.f();
+  s.seed = r.u<uint64_t>();
+  if (!(s.rho > 0) || !(s.alpha_max > 0 && s.alpha_max < kPi) || !(s.rmin > 0) || !(s.rmax >= s.rmin) ||
+      !std::isfinite(s.rmax) || s.samples < 1 || s.rho_samples < 1)
+    r.fail("ARIC settings out of range");
+  c->lp_.alpha_max = s.alpha_max;
+  const Bounds3 world = r.box();
+  if (!isFinite(world.lo) || !isFinite(world.hi) || world.empty()) r.fail("ARIC index bounds not finite");
+  c->index_.reset(world);
+  const uint64_t n = r.count(kAricRecordBytes);
+  c->records_.reserve(n);
+  for (uint64_t i = 0; i < n; ++i) {
+    AricRecord R;
+    R.p = r.vec();
+    R.n = r.vec();
+    R.u = r.vec();
+    R.v = r.vec();
+    for (float& l : R.len) l = r.f();
+    R.E = r.spectrum();
+    for (Spectrum& g : R.G1) g = r.spectrum();
+    for (Spectrum& g : R.G2) g = r.spectrum();
+    for (Spectrum& g : R.Grot1) g = r.spectrum();
+    for (Spectrum& g : R.Grot2) g = r.spectrum();
+    R.E_stderr_lux = r.f();
+    const uint32_t id = r.u<uint32_t>();
+    if (id != i) r.fail("ARIC record " + std::to_string(i) + " has id " + std::to_string(id));
+    if (!R.isFinite()) r.fail("ARIC record " + std::to_string(i) + " is not finite");
+    c->insert(std::move(R));  // same boxes, same order: the same octree as the original
+  }
+  if (!r.atEnd()) r.fail("trailing bytes after the last ARIC record");
+  return c;
 }
 
 }  // namespace smokevis

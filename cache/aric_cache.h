@@ -20,6 +20,9 @@
 
 namespace smokevis {
 
+class RecordWriter;
+class RecordReader;
+
 struct AricSettings {
   float rho = 0.1f;
   float alpha_max = 20.0f * kPi / 180.0f;
@@ -59,6 +62,11 @@ class AricCache {
   // Fill from the primary hits of a camera (pixel centres, coarse to fine).
   FillStats fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress = {});
+  // Then fill at the render's own (jittered) sample positions for settings `rs` (same rays as
+  // render()), so that render() finds a record for every point it shades.
+  FillStats fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                  const RenderSettings& rs, tbb::task_arena& arena, AricCreateStats* st,
+                                  const ProgressCallback& progress = {});
   // Fill at given points (sensors), in order.
   FillStats fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
                          const std::vector<Vec3>& n, tbb::task_arena& arena, AricCreateStats* st);
@@ -73,6 +81,12 @@ class AricCache {
   const std::vector<AricRecord>& records() const { return records_; }
   size_t memoryBytes() const { return records_.capacity() * sizeof(AricRecord) + index_.memoryBytes(); }
   const RecordIndex& index() const { return index_; }
+
+  // Snapshot payload (cache/record_codec.h): settings, index world and every record, bit-exact;
+  // a restored cache renders the same image as the original (same records, same index built in
+  // the same order). deserialize() throws InputError on anything inconsistent.
+  void serialize(RecordWriter& w) const;
+  static std::unique_ptr<AricCache> deserialize(RecordReader& r);
 
  private:
   AricSettings s_;

@@ -8,6 +8,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include "cache/fill_loop.h"
+
 namespace smokevis {
 
 float sceneExtent(const Scene& scene) {
@@ -37,6 +39,29 @@ PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray) {
   return h;
 }
 
+Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s, int spp) {
+  sampler.startPixelSample(x, y, uint32_t(s));
+  const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();
+  if (spp == 1) sampler.setDimension(2);
+  return camera.generateRay(float(x) + u.x, float(y) + u.y);
+}
+
+std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp) {
+  // Sample index outermost: candidates of one batch are distinct pixels of one coarse-to-fine
+  // sub-batch (>= 2 pixels apart), so a batch rarely computes two records for the same spot.
+  std::vector<std::vector<uint64_t>> out;
+  spp = std::max(1, spp);
+  const auto pixels = coarseToFineBatches(width, height);
+  for (int s = 0; s < spp; ++s)
+    for (const auto& b : pixels) {
+      std::vector<uint64_t> c;
+      c.reserve(b.size());
+      for (uint32_t pix : b) c.push_back(uint64_t(pix) * uint64_t(spp) + uint64_t(s));
+      out.push_back(std::move(c));
+    }
+  return out;
+}
+
 Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
                            const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress) {
@@ -61,10 +86,7 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
         for (int x = x0; x < x1; ++x) {
           std::array<double, kSpectrumBands> acc{};
           for (int s = 0; s < spp; ++s) {
-            sampler.startPixelSample(x, y, uint32_t(s));
-            const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();
-            if (spp == 1) sampler.setDimension(2);
-            const Ray ray = camera.generateRay(float(x) + u.x, float(y) + u.y);
+            const Ray ray = cameraSampleRay(camera, sampler, x, y, s, spp);
             ++r;
             const PrimaryHit h = tracePrimary(tracer, ray);
             if (!h.valid) continue;

@@ -37,6 +37,17 @@ PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray);
 
 // Irradiance at a shading point for the pixel loop: returns false if the cache cannot answer
 // (the loop then counts a miss and uses `fallback`).
+// The camera ray of render sample `s` of pixel (x, y) at `spp` samples per pixel, exactly as
+// renderFromIrradiance() generates it (spp = 1: the pixel centre; else a jittered position from the
+// pixel's sampler stream). Leaves `sampler` at the dimension the shading code continues from.
+Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s, int spp);
+// The render's samples as fill candidates (pixel * spp + s): for each sample index s, the
+// coarse-to-fine pixel batches of coarseToFineBatches(). Filling at these, after the pixel-centre
+// passes, leaves no point the render shades uncovered (records from pixel centres alone left 2%
+// (ARIC) to 19% (MDIC) of the jittered samples of the Cornell box without a record, which then
+// fell back to relaxed zones or to zero: a 3-7% low bias; docs/method.md).
+std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp);
+
 using IrradianceFn = std::function<bool(const PrimaryHit& h, Sampler& sampler, uint64_t* rays, Spectrum* E)>;
 
 struct CacheRenderStats {

@@ -91,15 +91,26 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
   FillStats fs;
   double fill_s = 0;
   size_t records = 0, bytes_per = 0, mem = 0;
-  // Progress: fill 0..0.5, render 0.5..1.
+  // Progress: fill 0..0.5 (pixel centres, then the render's samples), render 0.5..1.
   auto half = [&](double a) -> ProgressCallback {
     if (!progress) return {};
     return [&progress, a](double f) { return progress(a + 0.5 * f); };
   };
+  auto quarter = [&](double a) -> ProgressCallback {
+    if (!progress) return {};
+    return [&progress, a](double f) { return progress(a + 0.25 * f); };
+  };
+  auto add = [](FillStats& a, const FillStats& b) {
+    a.candidates += b.candidates;
+    a.computed += b.computed;
+    a.inserted += b.inserted;
+    a.rejected += b.rejected;
+  };
   if (method == "aric") {
     AricCache& c = aricOf(*state, scene, params, settings.seed);
     AricCreateStats cs;
-    fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, half(0.0));
+    fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, quarter(0.0));
+    add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &cs, quarter(0.25)));
     fill_s = since(t0);
     fill_rays = cs.rays;
     nonfinite = cs.nonfinite;
@@ -111,7 +122,8 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     mem = c.memoryBytes();
   } else {
     WardCache& c = wardOf(*state, method, scene, params, settings.seed);
-    fs = c.fillFromCamera(scene, tracer, camera, arena, &fill_rays, half(0.0));
+    fs = c.fillFromCamera(scene, tracer, camera, arena, &fill_rays, quarter(0.0));
+    add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &fill_rays, quarter(0.25)));
     fill_s = since(t0);
     r.image = c.render(scene, tracer, camera, settings, arena, &rst, half(0.5));
     if (!params.records_png.empty()) c.writeRecordsPng(r.image, camera, tracer, params.records_png);

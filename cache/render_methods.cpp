@@ -120,8 +120,7 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
   return irradiancePathTraced(scene, tracer, sensors, samples, settings, stats);
 }
 
-// Snapshot hooks. Stats are real; record (de)serialisation is not written yet (the surface caches'
-// records are trivially copyable, cache/cache_state.h), so a snapshot still carries no sections.
+// Snapshot hooks: stats here; (de)serialisation per record section in cache/cache_snapshot.cpp.
 nlohmann::json cacheStateStats(const CacheState& st) {
   const size_t na = st.aric ? st.aric->records().size() : 0, nm = st.mdic ? st.mdic->records().size() : 0,
                nh = st.hmdic ? st.hmdic->records().size() : 0;
@@ -132,17 +131,6 @@ nlohmann::json cacheStateStats(const CacheState& st) {
           {"memory_bytes", mem},
           {"hits", 0},
           {"misses", 0}};
-}
-CacheSnapshot serializeCacheState(const CacheState&) {
-  CacheSnapshot s;
-  s.meta["payload_version"] = 0;
-  return s;
-}
-std::shared_ptr<CacheState> deserializeCacheState(const CacheSnapshot& s, const std::string& file) {
-  if (s.meta.value("payload_version", -1) != 0)
-    throw InputError(file, "meta/payload_version", "snapshot written by a different cache version");
-  if (!s.sections.empty()) throw InputError(file, "sections", "unknown record section '" + s.sections[0].kind + "'");
-  return makeCacheState();
 }
 
 }  // namespace smokevis

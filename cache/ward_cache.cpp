@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cache/record_codec.h"
 #include "cache/record_sampling.h"
 
 namespace smokevis {
@@ -111,6 +112,13 @@ bool WardCache::createRecord(const PathTracer& pt, const Vec3& p, const Vec3& n,
     if (gn > 0) rad = std::min(rad, float(photometric(R->E)) / gn);
   }
   R->R = R->R0 = std::min(std::max(rad, r_floor), s_.rmax);
+  // [choice] Gradient clamp: |grad_t E| R <= E, so the extrapolation over the zone never more than
+  // doubles or zeroes E. HMDIC's radius limit already implies it; for MDIC it guards records whose
+  // min(r) in the gradient formula is a near-zero corner distance (1/r gradients gave single
+  // pixels 200x too bright in the small box once records were also made at jittered positions).
+  const float gn = photometricNorm(R->gt), lim = float(photometric(R->E)) / R->R;
+  if (gn > lim && gn > 0)
+    for (Spectrum& g : R->gt) g = g * (lim / gn);
   return R->isFinite();
 }
 
@@ -181,8 +189,15 @@ void WardCache::insert(WardRecord&& R) {
     }
   }
   R.id = uint32_t(records_.size());
-  index_.insert(R.id, boundsOf(R));
+  boxes_.push_back(boundsOf(R));
+  index_.insert(R.id, boxes_.back());
   records_.push_back(std::move(R));
+}
+
+// Smallest radius from the camera: the record's *influence* (a R, where Ward's error reaches a) must
+// span pixel_floor pixels, else records at pixel centres leave holes between them (docs/method.md).
+float WardCache::pixelFloor(const Camera& camera, float dist) const {
+  return std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, dist) / s_.a), s_.rmax);
 }
 
 FillStats WardCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
@@ -203,13 +218,51 @@ FillStats WardCache::fillFromCamera(const Scene& scene, const RayTracer& tracer,
   auto make = [&](uint32_t pix, WardRecord* R) {
     const PrimaryHit h = hitOf(pix);
     uint64_t r = 1;
-    const float floor = std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t)), s_.rmax);
+    const float floor = pixelFloor(camera, h.hit.t);
     const bool ok = createRecord(pt, h.hit.p, h.n, pix, floor, R, &r);
     rays += r;
     return ok;
   };
   auto still = [&](uint32_t pix) {
     const PrimaryHit h = hitOf(pix);
+    Spectrum e;
+    return !lookup(h.hit.p, h.n, &e);
+  };
+  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
+  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, still, ins, &arena, progress);
+  *rays_out += rays;
+  return fs;
+}
+
+FillStats WardCache::fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                           const RenderSettings& rs, tbb::task_arena& arena, uint64_t* rays_out,
+                                           const ProgressCallback& progress) {
+  const PathTracer pt(scene, tracer);
+  const int W = camera.width, spp = std::max(1, rs.spp);
+  const auto batches = renderSampleBatches(camera.width, camera.height, spp);
+  std::atomic<uint64_t> rays{0};
+  auto hitOf = [&](uint64_t key) {
+    const uint32_t pix = uint32_t(key / uint64_t(spp));
+    Sampler sampler(rs.seed);
+    return tracePrimary(tracer,
+                        cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp));
+  };
+  auto needs = [&](uint64_t key) {
+    ++rays;
+    const PrimaryHit h = hitOf(key);
+    Spectrum e;
+    return h.valid && !lookup(h.hit.p, h.n, &e);
+  };
+  auto make = [&](uint64_t key, WardRecord* R) {
+    const PrimaryHit h = hitOf(key);
+    uint64_t r = 1;
+    const float floor = pixelFloor(camera, h.hit.t);
+    const bool ok = createRecord(pt, h.hit.p, h.n, (uint64_t(2) << 40) + key, floor, R, &r);
+    rays += r;
+    return ok;
+  };
+  auto still = [&](uint64_t key) {
+    const PrimaryHit h = hitOf(key);
     Spectrum e;
     return !lookup(h.hit.p, h.n, &e);
   };
@@ -280,6 +333,91 @@ void WardCache::writeRecordsPng(const Image& image, const Camera& camera, const 
     drawDot(rgb, image.width, image.height, x, y, 1, c);
   }
   writePngRgb8(rgb, image.width, image.height, path);
+}
+
+// Payload layout (little endian): u32 layout version 1; settings; index world box; u64 count; per
+// record p, n, E, gt[3], gr[3], R, R0, rmin_hit, id, index box.
+namespace {
+constexpr uint32_t kWardPayloadVersion = 1;
+constexpr size_t kWardRecordBytes = 4 * (6 + 7 * kSpectrumBands + 3 + 1 + 6);
+}  // namespace
+
+void WardCache::serialize(RecordWriter& w) const {
+  w.u<uint32_t>(kWardPayloadVersion);
+  w.u<uint8_t>(s_.variant == WardVariant::HMDIC ? 1 : 0);
+  w.f(s_.a);
+  w.f(s_.rmin);
+  w.f(s_.rmax);
+  w.u<int32_t>(s_.samples);
+  w.u<int32_t>(s_.direct_samples);
+  w.f(s_.pixel_floor);
+  w.f(s_.adaptive_threshold);
+  w.u<uint64_t>(s_.seed);
+  w.box(index_.world());
+  w.u<uint64_t>(records_.size());
+  for (size_t i = 0; i < records_.size(); ++i) {
+    const WardRecord& R = records_[i];
+    w.vec(R.p);
+    w.vec(R.n);
+    w.spectrum(R.E);
+    for (const Spectrum& g : R.gt) w.spectrum(g);
+    for (const Spectrum& g : R.gr) w.spectrum(g);
+    w.f(R.R);
+    w.f(R.R0);
+    w.f(R.rmin_hit);
+    w.u<uint32_t>(R.id);
+    w.box(boxes_[i]);
+  }
+}
+
+std::unique_ptr<WardCache> WardCache::deserialize(RecordReader& r) {
+  const uint32_t version = r.u<uint32_t>();
+  if (version != kWardPayloadVersion)
+    r.fail("Ward record layout " + std::to_string(version) + " (this build reads " +
+           std::to_string(kWardPayloadVersion) + ")");
+  auto c = std::make_unique<WardCache>();
+  WardSettings& s = c->s_;
+  const uint8_t variant = r.u<uint8_t>();
+  if (variant > 1) r.fail("unknown Ward variant");
+  s.variant = variant ? WardVariant::HMDIC : WardVariant::MDIC;
+  s.a = r.f();
+  s.rmin = r.f();
+  s.rmax = r.f();
+  s.samples = int(r.u<int32_t>());
+  s.direct_samples = int(r.u<int32_t>());
+  s.pixel_floor = r.f();
+  s.adaptive_threshold = r.f();
+  s.seed = r.u<uint64_t>();
+  if (!(s.a > 0) || !std::isfinite(s.a) || !(s.rmin > 0) || !(s.rmax >= s.rmin) || !std::isfinite(s.rmax) ||
+      s.samples < 1 || s.direct_samples < 1)
+    r.fail("Ward settings out of range");
+  const Bounds3 world = r.box();
+  if (!isFinite(world.lo) || !isFinite(world.hi) || world.empty()) r.fail("Ward index bounds not finite");
+  c->index_.reset(world);
+  const uint64_t n = r.count(kWardRecordBytes);
+  c->records_.reserve(n);
+  c->boxes_.reserve(n);
+  for (uint64_t i = 0; i < n; ++i) {
+    WardRecord R;
+    R.p = r.vec();
+    R.n = r.vec();
+    R.E = r.spectrum();
+    for (Spectrum& g : R.gt) g = r.spectrum();
+    for (Spectrum& g : R.gr) g = r.spectrum();
+    R.R = r.f();
+    R.R0 = r.f();
+    R.rmin_hit = r.f();
+    R.id = r.u<uint32_t>();
+    const Bounds3 b = r.box();
+    if (R.id != i) r.fail("Ward record " + std::to_string(i) + " has id " + std::to_string(R.id));
+    if (!R.isFinite() || !isFinite(R.n) || !std::isfinite(R.R0) || !isFinite(b.lo) || !isFinite(b.hi))
+      r.fail("Ward record " + std::to_string(i) + " is not finite");
+    c->boxes_.push_back(b);
+    c->index_.insert(R.id, b);
+    c->records_.push_back(std::move(R));
+  }
+  if (!r.atEnd()) r.fail("trailing bytes after the last Ward record");
+  return c;
 }
 
 }  // namespace smokevis

@@ -21,6 +21,9 @@
 
 namespace smokevis {
 
+class RecordWriter;
+class RecordReader;
+
 struct WardRecord {
   Vec3 p, n;
   Spectrum E;           // indirect irradiance
@@ -61,6 +64,10 @@ class WardCache {
 
   FillStats fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            tbb::task_arena& arena, uint64_t* rays, const ProgressCallback& progress = {});
+  // Then at the render's own sample positions (see AricCache::fillFromRenderSamples).
+  FillStats fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                  const RenderSettings& rs, tbb::task_arena& arena, uint64_t* rays,
+                                  const ProgressCallback& progress = {});
   FillStats fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
                          const std::vector<Vec3>& n, tbb::task_arena& arena, uint64_t* rays);
   Image render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
@@ -69,13 +76,23 @@ class WardCache {
                        const std::string& path) const;
 
   const std::vector<WardRecord>& records() const { return records_; }
-  size_t memoryBytes() const { return records_.capacity() * sizeof(WardRecord) + index_.memoryBytes(); }
+  size_t memoryBytes() const {
+    return records_.capacity() * (sizeof(WardRecord) + sizeof(Bounds3)) + index_.memoryBytes();
+  }
+
+  // Snapshot payload (cache/record_codec.h): settings, index world, every record with the index box
+  // it was inserted with (HMDIC clamping shrinks radii later, the box stays), bit-exact; restoring
+  // re-indexes without re-running adaptive caching or clamping. Throws InputError when inconsistent.
+  void serialize(RecordWriter& w) const;
+  static std::unique_ptr<WardCache> deserialize(RecordReader& r);
 
  private:
   bool contribution(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w, Spectrum* e) const;
   Bounds3 boundsOf(const WardRecord& r) const;
+  float pixelFloor(const Camera& camera, float dist) const;
   WardSettings s_;
   std::vector<WardRecord> records_;
+  std::vector<Bounds3> boxes_;  // index box of each record (as inserted)
   RecordIndex index_;
 };
 

@@ -87,3 +87,70 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
     prev = e;
   }
 }
+
+// Regression for the Cornell-box plateau (docs/method.md "Filling at the render's samples"): the
+// caches were filled at pixel centres only, so jittered render samples between them found no
+// record (ARIC 2%, MDIC 19% of the samples) and fell back to relaxed zones or to zero: images 3-7%
+// too dark whatever the quality. Physics checked against a converged path tracer, away from the
+// emitter (whose edge pixels measure camera-ray antialiasing, not the cache):
+//  * every shaded point is covered (no miss),
+//  * the mean luminance bias is bounded (15%) and within 3% at the tight setting, and
+//  * the error falls as the quality setting is tightened.
+// (ARIC's remaining bias at loose rho, -9% at rho = 0.3 here, is its extrapolation near corners,
+// where the equivalent-source check is blind; docs/method.md. MDIC is unbiased at both a.)
+TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
+  const int W = 32, H = 32;
+  const Scene s = smallCornellLikeBox(W, H);
+  RayTracer tracer(s);
+  RenderSettings rs;
+  rs.spp = 1024;
+  rs.seed = 5;
+  rs.threads = 2;
+  const Image ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{}).image;
+  // Pixels at least 2 pixels away from any pixel whose centre sees the emitter.
+  std::vector<uint8_t> near(size_t(W) * H, 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      SurfaceHit h;
+      if (!tracer.intersect(s.camera.generateRay(x + 0.5f, y + 0.5f), &h) || h.light < 0) continue;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx)
+          if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near[size_t(y + dy) * W + x + dx] = 1;
+    }
+  auto measure = [&](const Image& a, double* bias, double* rmse) {
+    double sx = 0, sr = 0, num = 0, den = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) {
+      if (near[i]) continue;
+      const double x = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
+      sx += x, sr += r, num += (x - r) * (x - r), den += r * r;
+    }
+    *bias = sx / sr - 1.0;
+    *rmse = std::sqrt(num / den);
+  };
+  rs.spp = 8;
+  rs.seed = 1;
+  struct Setting {
+    const char* method;
+    double rho, a, max_bias;
+  };
+  const std::vector<std::vector<Setting>> ladders = {{{"aric", 0.3, 0.2, 0.15}, {"aric", 0.03, 0.2, 0.03}},
+                                                     {{"mdic", 0.1, 0.6, 0.03}, {"mdic", 0.1, 0.15, 0.03}}};
+  for (const auto& ladder : ladders) {
+    double prev = 1e30;
+    for (const Setting& st : ladder) {
+      CacheParams p;
+      p.record_samples = 256;
+      p.rho = st.rho;
+      p.a = st.a;
+      const MethodResult r = renderWithMethod(st.method, s, tracer, s.camera, rs, p);
+      double bias, rmse;
+      measure(r.image, &bias, &rmse);
+      std::printf("%s rho %.2f a %.2f: records %d misses %d bias %+.4f relRMSE %.4f\n", st.method, st.rho, st.a,
+                  r.stats["records"].get<int>(), r.stats["render_misses"].get<int>(), bias, rmse);
+      EXPECT_EQ(r.stats["render_misses"].get<int>(), 0) << st.method << ": a shaded point without a record";
+      EXPECT_LT(std::fabs(bias), st.max_bias) << st.method << " rho " << st.rho << " a " << st.a;
+      EXPECT_LT(rmse, prev) << st.method << ": tighter quality must lower the error";
+      prev = rmse;
+    }
+  }
+}
