@@ -1,7 +1,10 @@
 // Run time against error for pt, ARIC, MDIC, HMDIC (issue 4): on the Cornell box and on a room
 // where a spot lights a wall behind a box (hard shadows + a strong secondary source), each method at
 // 4 quality settings against a converged pt reference. Writes a CSV and a time-vs-error PNG plot.
-//   cache_vs_error [--size N] [--ref-spp N] [--threads T] [--out DIR] [--scenes cornell,spot]
+// Also reported: the error away from emitters (pixels > 2 px from any pixel centre that sees one),
+// since a visible light panel dominates the whole-image luminance relRMSE with its edge pixels'
+// camera-sample noise (docs/method.md). Caches render at --cache-spp camera samples per pixel.
+//   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR] [--scenes cornell,spot]
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -71,13 +74,42 @@ double relRmse(const Image& a, const Image& ref) {
   return std::sqrt(num / std::max(den, 1e-30));
 }
 
+double relRmseMasked(const Image& a, const Image& ref, const std::vector<uint8_t>& skip) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.pixels.size(); ++i) {
+    if (skip[i]) continue;
+    const double y = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
+    num += (y - r) * (y - r);
+    den += r * r;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+// Pixels within 2 px of a pixel whose centre ray hits an emitter.
+std::vector<uint8_t> nearEmitters(const Scene& scene, const RayTracer& tracer) {
+  const int W = scene.camera.width, H = scene.camera.height;
+  std::vector<uint8_t> near(size_t(W) * H, 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      SurfaceHit h;
+      if (!tracer.intersect(scene.camera.generateRay(x + 0.5f, y + 0.5f), &h) || h.light < 0) continue;
+      for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx)
+          if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near[size_t(y + dy) * W + x + dx] = 1;
+    }
+  return near;
+}
+
 struct Row {
   std::string scene, method, setting;
-  double records = 0, fill = 0, render = 0, total = 0, err = 0;
+  double records = 0, fill = 0, render = 0, total = 0, err = 0, err_ne = 0;
 };
 
 // Log-log scatter plot: x = total seconds, y = relRMSE; one colour per method, points joined.
-void plot(const std::vector<Row>& rows, const std::string& scene, const std::string& path) {
+void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::string& path, bool away) {
+  std::vector<Row> rows = rows_in;
+  if (away)
+    for (Row& r : rows) r.err = r.err_ne;
   const int W = 640, H = 480, m = 50;
   std::vector<unsigned char> rgb(size_t(W) * H * 3, 255);
   double xmin = 1e30, xmax = 0, ymin = 1e30, ymax = 0;
@@ -122,24 +154,26 @@ void plot(const std::vector<Row>& rows, const std::string& scene, const std::str
 }  // namespace
 
 int main(int argc, char** argv) {
-  int size = 96, ref_spp = 1024, threads = 0;
+  int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
   std::string out = ".", scenes = "cornell,spot";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--cache-spp")) cache_spp = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--scenes")) scenes = argv[i + 1];
   }
   std::vector<Row> rows;
   std::ofstream csv(out + "/cache_vs_error.csv");
-  csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse\n";
+  csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters\n";
   for (const std::string name : {"cornell", "spot"}) {
     if (scenes.find(name) == std::string::npos) continue;
     Scene scene = name == "cornell" ? loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/cornell-box/scene.json")
                                     : spotScene(size);
     if (name == "cornell") scene.camera.width = scene.camera.height = size;
     RayTracer tracer(scene);
+    const std::vector<uint8_t> near = nearEmitters(scene, tracer);
     RenderSettings rs;
     rs.threads = threads;
     rs.seed = 11;
@@ -169,26 +203,30 @@ int main(int argc, char** argv) {
       row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
       row.total = res.stats.value("wall_seconds", 0.0);
       row.err = relRmse(res.image, ref);
+      row.err_ne = relRmseMasked(res.image, ref, near);
       rows.push_back(row);
       csv << name << ',' << m << ',' << setting << ',' << row.records << ',' << row.fill << ',' << row.render << ','
-          << row.total << ',' << row.err << std::endl;
-      std::printf("%-8s %-6s %-16s records %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f\n",
-                  name.c_str(), m.c_str(), setting.c_str(), row.records, row.fill, row.render, row.total, row.err);
+          << row.total << ',' << row.err << ',' << row.err_ne << std::endl;
+      std::printf(
+          "%-8s %-6s %-16s records %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away from emitters "
+          "%.4f)\n",
+          name.c_str(), m.c_str(), setting.c_str(), row.records, row.fill, row.render, row.total, row.err, row.err_ne);
       std::fflush(stdout);
     };
-    for (int spp : {4, 16, 64, 256}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
-    for (double rho : {0.4, 0.2, 0.1, 0.05}) {
+    for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+    for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {
       CacheParams p;
       p.rho = rho;
-      run("aric", "rho=" + std::to_string(rho).substr(0, 4), 4, p);
+      run("aric", "rho=" + std::to_string(rho).substr(0, 4), cache_spp, p);
     }
     for (const std::string m : {"mdic", "hmdic"})
-      for (double a : {0.6, 0.4, 0.25, 0.15}) {
+      for (double a : {0.6, 0.4, 0.25, 0.15, 0.1}) {
         CacheParams p;
         p.a = a;
-        run(m, "a=" + std::to_string(a).substr(0, 4), 4, p);
+        run(m, "a=" + std::to_string(a).substr(0, 4), cache_spp, p);
       }
-    plot(rows, name, out + "/cache_vs_error_" + name + ".png");
+    plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
+    plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
   }
   return 0;
 }

@@ -284,7 +284,7 @@ FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer,
 FillStats AricCache::fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                            const RenderSettings& rs, tbb::task_arena& arena, AricCreateStats* st,
                                            const ProgressCallback& progress) {
-  const PathTracer pt(scene, tracer);
+  const PathTracer pt(scene, tracer, s_.time);
   const int W = camera.width, spp = std::max(1, rs.spp);
   const auto batches = renderSampleBatches(camera.width, camera.height, spp);
   std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
@@ -403,7 +403,7 @@ void AricCache::writeRecordsPng(const Image& image, const Camera& camera, const 
   writePngRgb8(rgb, W, H, path);
 }
 
-// Payload layout (little endian): u32 layout version 1; settings; index world box; u64 count; per
+// Payload layout (little endian): u32 layout version 1; settings (incl. the smoke time); index world box; u64 count; per
 // record p, n, u, v, len[8], E, G1[8], G2[8], Grot1[8], Grot2[8], E_stderr_lux, id.
 namespace {
 constexpr uint32_t kAricPayloadVersion = 1;
@@ -422,6 +422,7 @@ void AricCache::serialize(RecordWriter& w) const {
   w.u<int32_t>(s_.vis_indirect);
   w.f(s_.pixel_floor);
   w.u<uint64_t>(s_.seed);
+  w.f(s_.time);
   w.box(index_.world());
   w.u<uint64_t>(records_.size());
   for (const AricRecord& R : records_) {
@@ -457,8 +458,9 @@ std::unique_ptr<AricCache> AricCache::deserialize(RecordReader& r) {
   s.vis_indirect = int(r.u<int32_t>());
   s.pixel_floor = r.f();
   s.seed = r.u<uint64_t>();
+  s.time = r.f();
   if (!(s.rho > 0) || !(s.alpha_max > 0 && s.alpha_max < kPi) || !(s.rmin > 0) || !(s.rmax >= s.rmin) ||
-      !std::isfinite(s.rmax) || s.samples < 1 || s.rho_samples < 1)
+      !std::isfinite(s.rmax) || s.samples < 1 || s.rho_samples < 1 || !std::isfinite(s.time))
     r.fail("ARIC settings out of range");
   c->lp_.alpha_max = s.alpha_max;
   const Bounds3 world = r.box();

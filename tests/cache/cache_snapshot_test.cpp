@@ -139,7 +139,7 @@ TEST(CacheSnapshot, DamagedSectionsAreRefused) {
     // A NaN written over the first record's first float (after key, header, settings and world).
     std::string nan = payload;
     const uint32_t key_len = uint8_t(nan[0]) | uint32_t(uint8_t(nan[1])) << 8;
-    const size_t header = kind == "aric.surface" ? 4 + 4 * 9 + 8 + 24 + 8 : 4 + 1 + 4 * 7 + 8 + 24 + 8;
+    const size_t header = kind == "aric.surface" ? 4 + 4 * 9 + 8 + 4 + 24 + 8 : 4 + 1 + 4 * 7 + 8 + 24 + 8;
     const size_t at = 4 + key_len + header;
     ASSERT_LT(at + 4, nan.size());
     const uint32_t qnan = 0x7fc00000u;
