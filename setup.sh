@@ -12,7 +12,8 @@ PACKAGES=(cmake g++ make pkg-config
   libembree-dev libopenvdb-dev libboost-iostreams-dev
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
   libopenexr-dev libpng-dev libspdlog-dev libtbb-dev
-  libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libsqlite3-dev libssl-dev)
+  libgtest-dev libbenchmark-dev nlohmann-json3-dev libcli11-dev libtinyobjloader-dev libsqlite3-dev libssl-dev
+  openssl)  # openssl: the command line makes the TLS test's certificate
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -32,6 +32,19 @@ for i in $(seq 1 "$REPS"); do
   bytes=$(du -sb "$T/w$i" | cut -f1)
   stream+=("$(echo "$bytes / ($t1 - $t0) / 1000000" | bc -l)")
 done
+# Memory per cached record: the daemon's resident set before and after an ARIC study fills the
+# scene's cache, against the records the cache reports (and the cache's own byte count).
+rss() { awk '/VmRSS/ {print $2 * 1024}' /proc/$D/status; }
+cat > "$T/aric.json" <<J
+{"format": "smokevis-study/1", "scene": "$SCENE", "times": [0], "resolution": [$RES, $RES], "spp": 1,
+ "method": "aric", "outputs": {"png": false, "luminance": false}}
+J
+rss0=$(rss)
+"$BIN/smokevis" --server "$A" study submit "$T/aric.json" --wait --out "$T/aric" > /dev/null 2>&1
+rss1=$(rss)
+cs=$("$BIN/smokevis" --server "$A" cache stats | head -1)   # "ID: N records, B bytes, ..."
+nrec=$(echo "$cs" | sed -E 's/^[^:]*: ([0-9]+) records, ([0-9]+) bytes.*/\1/')
+nbytes=$(echo "$cs" | sed -E 's/^[^:]*: ([0-9]+) records, ([0-9]+) bytes.*/\2/')
 mi=$(printf '%s\n' "${inproc[@]}" | median); mr=$(printf '%s\n' "${remote[@]}" | median)
 ms=$(printf '%s\n' "${stream[@]}" | median)
 echo "### Service: stream throughput and job overhead ($(date -u +%F), $(nproc) cores, $(uname -m))"
@@ -44,3 +57,6 @@ printf '| in-process `smokevis study` wall time | %.3f s |\n' "$mi"
 printf '| daemon `study submit --wait` wall time (scene already held) | %.3f s |\n' "$mr"
 printf '| daemon overhead (submit + journal + stream + write) | %.3f s |\n' "$(echo "$mr - $mi" | bc)"
 printf '| WatchJob replay throughput on loopback (frames from disk, 64 KiB chunks, SHA-256 both sides) | %.1f MB/s |\n' "$ms"
+printf '| cached records after one ARIC frame (%sx%s) | %s |\n' "$RES" "$RES" "$nrec"
+printf '| cache bytes per record (as the cache counts them) | %.0f B |\n' "$(echo "$nbytes / $nrec" | bc -l)"
+printf '| daemon resident-set growth per record (includes the study'"'"'s transient buffers) | %.0f B |\n' "$(echo "($rss1 - $rss0) / $nrec" | bc -l)"

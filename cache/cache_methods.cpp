@@ -90,7 +90,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
   uint64_t fill_rays = 0, nonfinite = 0, axes_cut = 0;
   FillStats fs;
   double fill_s = 0;
-  size_t records = 0, bytes_per = 0, mem = 0;
+  size_t records = 0, bytes_per = 0, mem = 0, reused = 0;
   // Progress: fill 0..0.5 (pixel centres, then the render's samples), render 0.5..1.
   auto half = [&](double a) -> ProgressCallback {
     if (!progress) return {};
@@ -108,6 +108,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
   };
   if (method == "aric") {
     AricCache& c = aricOf(*state, scene, params, settings.seed);
+    reused = c.records().size();
     AricCreateStats cs;
     fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, quarter(0.0));
     add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &cs, quarter(0.25)));
@@ -122,6 +123,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     mem = c.memoryBytes();
   } else {
     WardCache& c = wardOf(*state, method, scene, params, settings.seed);
+    reused = c.records().size();
     fs = c.fillFromCamera(scene, tracer, camera, arena, &fill_rays, quarter(0.0));
     add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &fill_rays, quarter(0.25)));
     fill_s = since(t0);
@@ -140,6 +142,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
              {"render_rays", rst.rays},
              {"records", records},
              {"records_created", fs.inserted},
+             {"records_reused", reused},  // held before this call (earlier frames or jobs), looked up again
              {"records_discarded", fs.computed - fs.inserted - fs.rejected},
              {"bytes_per_record", bytes_per},
              {"cache_memory_bytes", mem},

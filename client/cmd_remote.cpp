@@ -201,8 +201,8 @@ const CommandRegistration reg(310, [](CLI::App& app) {
     v1::ListScenesResponse resp;
     check(r.scenes().ListScenes(r.context().get(), {}, &resp), "list scenes");
     for (const auto& s : resp.scenes())
-      std::cout << s.scene_id() << "\t" << s.name() << "\t" << s.triangles() << " triangles\t" << s.keyframes_size()
-                << " keyframes\t" << s.source() << "\t" << s.digest().substr(0, 12) << "\n";
+      std::cout << s.scene_id() << "\t" << s.name() << "\t" << s.triangles() << " triangles\t" << s.media_keyframes()
+                << " keyframes (" << s.keyframes_size() << " added)\t" << s.source() << "\t" << s.digest().substr(0, 12) << "\n";
     if (resp.scenes().empty()) std::cerr << "(no scenes held)\n";
   });
   auto* unload = scene->add_subcommand("unload", "Drop a held scene and its cache");

@@ -146,6 +146,9 @@ void fillSceneInfo(const HeldScene& h, v1::SceneInfo* out) {
   out->set_bytes(h.bytes);
   out->set_source(h.source);
   out->set_loaded_at(h.loaded_at);
+  uint32_t total = 0;
+  for (const auto& m : h.scene->media) total += uint32_t(m->keyframes().size());
+  out->set_media_keyframes(total);
   for (const auto& k : h.keyframes) {
     auto* kf = out->add_keyframes();
     kf->set_time(k.time);

@@ -18,6 +18,8 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
+#include "core/film.h"
+
 #include "smokevis/v1/cache.grpc.pb.h"
 #include "smokevis/v1/jobs.grpc.pb.h"
 #include "smokevis/v1/scenes.grpc.pb.h"
@@ -187,6 +189,27 @@ inline fs::path writeStudy(const fs::path& dir, int frames, int res, int spp, co
                    << times.str() << R"(], "resolution": [)" << res << ", " << res << R"(], "spp": )" << spp
                    << R"(, "seed": 7)" << extra_json << "}";
   return p;
+}
+
+inline std::vector<std::string> sortedFiles(const fs::path& dir) {
+  std::vector<std::string> v;
+  for (const auto& e : fs::directory_iterator(dir))
+    if (e.is_regular_file()) v.push_back(e.path().filename().string());
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// Every spectral EXR (not the _luminance ones) of a is pixel-identical to the one of the same name in b.
+inline void expectSameImages(const fs::path& a, const fs::path& b) {
+  for (const auto& name : sortedFiles(a)) {
+    if (name.size() < 4 || name.substr(name.size() - 4) != ".exr" || name.find("_luminance") != std::string::npos)
+      continue;
+    const smokevis::Image x = smokevis::readSpectralExr((a / name).string());
+    const smokevis::Image y = smokevis::readSpectralExr((b / name).string());
+    ASSERT_EQ(x.width, y.width) << name;
+    ASSERT_EQ(x.height, y.height) << name;
+    for (size_t i = 0; i < x.pixels.size(); ++i) ASSERT_TRUE(x.pixels[i] == y.pixels[i]) << name << " pixel " << i;
+  }
 }
 
 }  // namespace smokevis::test

@@ -16,26 +16,6 @@ namespace v1 = smokevis::v1;
 
 namespace {
 
-std::vector<std::string> sortedFiles(const fs::path& dir) {
-  std::vector<std::string> v;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.is_regular_file()) v.push_back(e.path().filename().string());
-  std::sort(v.begin(), v.end());
-  return v;
-}
-
-void expectSameImages(const fs::path& a, const fs::path& b) {
-  for (const auto& name : sortedFiles(a)) {
-    if (name.size() < 4 || name.substr(name.size() - 4) != ".exr" || name.find("_luminance") != std::string::npos)
-      continue;
-    const smokevis::Image x = smokevis::readSpectralExr((a / name).string());
-    const smokevis::Image y = smokevis::readSpectralExr((b / name).string());
-    ASSERT_EQ(x.width, y.width) << name;
-    ASSERT_EQ(x.height, y.height) << name;
-    for (size_t i = 0; i < x.pixels.size(); ++i) ASSERT_TRUE(x.pixels[i] == y.pixels[i]) << name << " pixel " << i;
-  }
-}
-
 v1::JobStatus getJob(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
   auto stub = v1::JobService::NewStub(ch);
   grpc::ClientContext ctx;

@@ -1,0 +1,96 @@
+// Smoke keyframes added to a held scene over gRPC (`smokevis keyframe add`): the daemon renders with
+// them exactly as the in-process engine renders the scene whose JSON lists the same keyframes, and
+// they survive a kill -9 (journal). Real smokevisd on 127.0.0.1, real client, tiny images.
+#include <nlohmann/json.hpp>
+
+#include "tests/integration/daemon_harness.h"
+
+using namespace smokevis::test;
+
+namespace {
+
+// A copy of scenes/smoke-corridor whose medium lists only the keyframes at 0 and 60 s.
+fs::path twoKeyframeCorridor(const fs::path& dir) {
+  const fs::path src = fs::path(sourceDir()) / "scenes/smoke-corridor";
+  fs::create_directories(dir);
+  auto scene = nlohmann::json::parse(readFileText(src / "scene.json"));
+  auto& kfs = scene["media"][0]["keyframes"];
+  EXPECT_EQ(kfs.size(), 3u);
+  EXPECT_EQ(kfs[2]["time"].get<double>(), 120.0);
+  kfs.erase(2);
+  std::ofstream(dir / "scene.json") << scene.dump(1);
+  for (const char* f : {"smoke_0.vdb", "smoke_1.vdb"}) fs::copy_file(src / f, dir / f);
+  return dir / "scene.json";
+}
+
+// scene_json: a JSON value for "scene" (a quoted path, or {"id": ...} for a scene the daemon holds).
+fs::path writeCorridorStudy(const fs::path& dir, const std::string& scene_json) {
+  fs::create_directories(dir);
+  const fs::path p = dir / "study.json";
+  std::ofstream(p) << R"({"format": "smokevis-study/1", "name": "kf", "scene": )" << scene_json
+                   << R"(, "times": [90], "resolution": [24, 14], "spp": 2, "seed": 3, "method": "pt",)"
+                   << R"( "outputs": {"png": false, "luminance": false}})";
+  return p;
+}
+
+bool sameFirstFrame(const fs::path& a, const fs::path& b) {
+  const auto x = smokevis::readSpectralExr((a / "frame_0000_t090.000.exr").string());
+  const auto y = smokevis::readSpectralExr((b / "frame_0000_t090.000.exr").string());
+  return x.width == y.width && x.height == y.height && x.pixels == y.pixels;
+}
+
+}  // namespace
+
+TEST(DaemonKeyframes, AddedKeyframeRendersAsTheSceneThatListsItAndSurvivesKillDashNine) {
+  TempDir t("keyframes");
+  const fs::path scene = twoKeyframeCorridor(t.path / "scene");
+  Daemon d(t.path / "data");
+  d.start();
+  ProcResult r = runClient({"--server", d.address(), "scene", "load", scene.string(), "--id", "corr"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  const fs::path remote_study = writeCorridorStudy(t.path / "rs", R"({"id": "corr"})");
+  const fs::path local_study =
+      writeCorridorStudy(t.path / "ls", "\"" + (fs::path(sourceDir()) / "scenes/smoke-corridor/scene.json").string() + "\"");
+
+  // In-process reference: the bundled scene with all three keyframes.
+  r = runClient({"study", local_study.string(), "--out", (t.path / "local").string(), "--quiet"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+
+  // Before the keyframe at 120 s exists the smoke at 90 s is held at the 60 s keyframe: a different image.
+  r = runClient({"--server", d.address(), "study", "submit", remote_study.string(), "--wait", "--out",
+                 (t.path / "before").string()});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  EXPECT_FALSE(sameFirstFrame(t.path / "local", t.path / "before"))
+      << "the 120 s keyframe makes no difference at 90 s: the test cannot see whether it arrives";
+
+  r = runClient({"--server", d.address(), "keyframe", "add", "corr",
+                 (fs::path(sourceDir()) / "scenes/smoke-corridor/smoke_2.vdb").string(), "--time", "120"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  EXPECT_NE(r.out.find("t=120"), std::string::npos) << r.out;
+  r = runClient({"--server", d.address(), "scene", "list"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("3 keyframes (1 added)"), std::string::npos) << r.out;
+
+  r = runClient({"--server", d.address(), "study", "submit", remote_study.string(), "--wait", "--out",
+                 (t.path / "after").string()});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  expectSameImages(t.path / "local", t.path / "after");
+
+  // A bad keyframe is refused and the held scene keeps its three keyframes.
+  std::ofstream(t.path / "bad.vdb") << "not a vdb";
+  r = runClient({"--server", d.address(), "keyframe", "add", "corr", (t.path / "bad.vdb").string(), "--time", "180"});
+  EXPECT_EQ(r.rc, 2);
+  EXPECT_NE(r.err.find("OpenVDB"), std::string::npos) << r.err;
+
+  // kill -9: the journal brings the scene back with its uploaded keyframe.
+  d.kill9();
+  d.start();
+  r = runClient({"--server", d.address(), "scene", "list"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  EXPECT_NE(r.out.find("3 keyframes (1 added)"), std::string::npos) << r.out;
+  r = runClient({"--server", d.address(), "study", "submit", remote_study.string(), "--wait", "--out",
+                 (t.path / "restarted").string()});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  expectSameImages(t.path / "local", t.path / "restarted");
+  EXPECT_EQ(d.terminate(), 0);
+}
