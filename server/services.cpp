@@ -1,5 +1,6 @@
 #include "server/services.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -10,6 +11,7 @@
 #include "cache/snapshot.h"
 #include "core/digest.h"
 #include "core/error.h"
+#include "core/media.h"
 #include "server/keyframes.h"
 #include "server/util.h"
 #include "study/scene_assets.h"
@@ -505,10 +507,29 @@ grpc::Status JobServiceImpl::WatchJob(grpc::ServerContext* ctx, const v1::WatchJ
         }
       }
       if (isTerminal(v->row.state)) {
-        const fs::path stats = fs::path(v->dir) / "study_stats.json";
-        if (req->frames() && v->row.state == JobState::Succeeded && fs::exists(stats)) {
-          FileRow f{"study_stats.json", uint64_t(fs::file_size(stats)), sha256File(stats.string())};
-          if (!streamFile(ctx, w, v->dir, f, d_.config.limits.stream_chunk_bytes)) return gone;
+        if (req->frames() && v->row.state == JobState::Succeeded) {
+          // The study's other results (a visibility study's rows.csv, rows.json, report.html and
+          // sign views, in sub-folders too), then study_stats.json last, once the job is done.
+          std::set<std::string> frame_files{"study_stats.json"};
+          for (const FrameRow& f : v->frames)
+            for (const FileRow& file : f.files) frame_files.insert(file.path);
+          std::vector<std::string> results;
+          for (const auto& e : fs::recursive_directory_iterator(v->dir)) {
+            if (!e.is_regular_file()) continue;
+            const std::string rel = fs::relative(e.path(), v->dir).generic_string();
+            const std::string name = e.path().filename().string();
+            if (frame_files.count(rel) || name.empty() || name[0] == '.' || rel.find(".part") != std::string::npos)
+              continue;
+            results.push_back(rel);
+          }
+          std::sort(results.begin(), results.end());
+          results.push_back("study_stats.json");
+          for (const std::string& rel : results) {
+            const fs::path file = fs::path(v->dir) / rel;
+            if (!fs::exists(file)) continue;
+            FileRow f{rel, uint64_t(fs::file_size(file)), sha256File(file.string())};
+            if (!streamFile(ctx, w, v->dir, f, d_.config.limits.stream_chunk_bytes)) return gone;
+          }
         }
         sendStatus(*v);
         return grpc::Status::OK;
