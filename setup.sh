@@ -2,7 +2,7 @@
 # smokevis set-up: installs the Debian 12 packages the project needs (apt-get update only when one is
 # missing), configures and builds into build/ (binaries in build/bin/), then optionally runs:
 #   ./setup.sh            install + build
-#   ./setup.sh demo       ... then the main job on the bundled default scene
+#   ./setup.sh demo [STUDY.json]  ... then the main job on the bundled default scene (or STUDY)
 #   ./setup.sh test       ... then the test suite (ctest)
 # Idempotent: a second run only rebuilds what changed.
 set -euo pipefail

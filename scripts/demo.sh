@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The main job: start smokevisd on a free loopback port with a data dir under out/, submit the
-# bundled Cornell-box study (scenes/cornell-box/study.json) through the client, wait for it while
-# the frames stream back, stop the daemon, and say where the results are.
+# bundled Cornell-box study (scenes/cornell-box/study.json) — or the study given as the argument,
+# e.g. scenes/fds-corridor/study.json (frames + exit-sign visibility rows + report.html) — through
+# the client, wait for it while the results stream back, stop the daemon, say where they are.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-OUT=${OUT:-out/cornell-box}
+STUDY=${1:-scenes/cornell-box/study.json}
+[ -f "$STUDY" ] || { echo "demo: no study file $STUDY" >&2; exit 2; }
+OUT=${OUT:-out/$(basename "$(dirname "$STUDY")")}
 DATA=${DATA:-out/smokevisd-data}
 mkdir -p "$OUT" "$DATA"
 BIN=build/bin
@@ -22,7 +25,7 @@ done
 ADDR=$(cat "$DATA/listen_address")
 echo "smokevisd running on $ADDR (log: $DATA/smokevisd.log)"
 
-"$BIN/smokevis" --server "$ADDR" study submit scenes/cornell-box/study.json --wait --out "$OUT"
+"$BIN/smokevis" --server "$ADDR" study submit "$STUDY" --wait --out "$OUT"
 
 stop
 trap - EXIT
