@@ -87,8 +87,16 @@ void writeLuminanceExr(const std::vector<float>& luminance, int width, int heigh
   file.writePixels(height);
 }
 
+// The rendering methods plus the study-only "aric-perframe": ARIC with a fresh cache at every frame,
+// the baseline the spatio-temporal cache is compared with (issue 8; METHOD.md §4).
+static std::vector<std::string> studyMethods() {
+  auto m = availableMethods();
+  m.push_back("aric-perframe");
+  return m;
+}
+
 void checkMethod(const std::string& method, const std::string& file) {
-  const auto m = availableMethods();
+  const auto m = studyMethods();
   if (std::find(m.begin(), m.end(), method) != m.end()) return;
   std::string have;
   for (const auto& x : m) have += (have.empty() ? "" : ", ") + x;
@@ -163,7 +171,10 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
     std::atomic<bool> cancelled{false};
     std::mutex progress_mutex;  // the renderer may call back from several worker threads
     const auto f0 = clock::now();
-    MethodResult mr = renderWithMethod(method, scene, tracer, f.camera, rs, study.params, cache,
+    std::shared_ptr<CacheState> per_frame;  // aric-perframe: this frame's records only
+    if (method == "aric-perframe") per_frame = makeCacheState();
+    MethodResult mr = renderWithMethod(per_frame ? "aric" : method, scene, tracer, f.camera, rs, study.params,
+                                       per_frame ? per_frame.get() : cache,
                                        [&](double frac) {
                                          std::lock_guard<std::mutex> lock(progress_mutex);
                                          if (cancelled || !report(f.index, std::clamp(frac, 0.0, 1.0)))

@@ -108,7 +108,7 @@ nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const 
   p.view.width = v.width;
   p.view.height = v.height;
   p.view.up = scene.camera.up;
-  p.view.method = study.method;
+  p.view.method = study.method == "aric-perframe" ? "aric" : study.method;  // sign views are single renders
   p.view.cache = study.params;
   p.view.settings.spp = v.spp > 0 ? v.spp : study.spp;
   p.view.settings.seed = study.seed;
