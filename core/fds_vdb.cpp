@@ -223,6 +223,16 @@ std::vector<MediumKeyframe> fdsKeyframes(const FdsCase& fds, Source source, cons
   return out;
 }
 
+std::string caseRelativeTo(const std::string& smv, const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(fs::absolute(smv), ec);
+  const fs::path d = ec ? fs::path() : fs::weakly_canonical(fs::absolute(dir), ec);
+  if (ec || a.empty() || d.empty()) return fs::absolute(smv).lexically_normal().generic_string();
+  const fs::path rel = a.lexically_relative(d);
+  return rel.empty() ? a.generic_string() : rel.generic_string();
+}
+
 std::vector<WrittenKeyframe> writeVdbKeyframes(const FdsCase& fds, Source source, const Placement& placement,
                                                const std::string& out_dir, const VdbOptions& options,
                                                const std::vector<size_t>& dumps_in) {
@@ -232,13 +242,15 @@ std::vector<WrittenKeyframe> writeVdbKeyframes(const FdsCase& fds, Source source
   std::vector<size_t> dumps = dumps_in;
   if (dumps.empty())
     for (size_t d = 0; d < fds.times(source).size(); ++d) dumps.push_back(d);
-  const std::string case_abs = fs::absolute(fds.smv().file).lexically_normal().string();
+  // Provenance: the case relative to out_dir, so the files name no machine-specific path and stay
+  // valid when the folder moves together with the case (e.g. a repository checkout).
+  const std::string case_rel = caseRelativeTo(fds.smv().file, out_dir);
   const std::string chid = fds.smv().chid.empty() ? "fds" : fds.smv().chid;
   std::vector<WrittenKeyframe> out;
   nlohmann::json kfs = nlohmann::json::array();
   for (size_t d : dumps) {
     const ExtinctionField f = fds.extinction(source, d);
-    auto grid = extinctionToVdb(f, placement, options, case_abs);
+    auto grid = extinctionToVdb(f, placement, options, case_rel);
     char name[160];
     std::snprintf(name, sizeof name, "%s_%s_%04zu_t%.2f.vdb", chid.c_str(), sourceName(source), d, f.time);
     const std::string path = (fs::path(out_dir) / name).string();
@@ -259,7 +271,7 @@ std::vector<WrittenKeyframe> writeVdbKeyframes(const FdsCase& fds, Source source
                       {"quantity", "extinction"},
                       {"units", "1/m"},
                       {"source", sourceName(source)},
-                      {"fds_case", case_abs},
+                      {"fds_case", case_rel},
                       {"transform", placement.matrix3x4()},
                       {"keyframes", kfs}};
   const std::string jpath = (fs::path(out_dir) / "keyframes.json").string();

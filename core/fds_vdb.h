@@ -50,7 +50,8 @@ struct VdbOptions {
 };
 
 // The dump as a VDB grid "extinction" (1/m) with the placement in its transform. Grid metadata:
-// time (s), source (plot3d|smoke3d), units "1/m", fds_case. Calls openvdb::initialize().
+// time (s), source (plot3d|smoke3d), units "1/m", fds_case (the string given, if not empty; files
+// written by writeVdbKeyframes carry it relative to their folder). Calls openvdb::initialize().
 openvdb::FloatGrid::Ptr extinctionToVdb(const ExtinctionField& field, const Placement& placement,
                                         const VdbOptions& options = {}, const std::string& case_name = "");
 
@@ -65,10 +66,17 @@ struct WrittenKeyframe {
   float max_extinction = 0;
 };
 
+// Path of the case file `smv` relative to the folder `dir` (both resolved through symlinks, '/'
+// separators), e.g. "../../../data/fds/corridor/corridor.smv"; the absolute path if there is no
+// relative one (another root). What writeVdbKeyframes records as fds_case in keyframes.json and in
+// every grid's metadata.
+std::string caseRelativeTo(const std::string& smv, const std::string& dir);
+
 // Writes one .vdb per dump (selected dumps: `dumps`, empty = all) into `out_dir`, and
 // `out_dir/keyframes.json`:
 //   {"format": "smokevis-keyframes/1", "grid": "extinction", "quantity": "extinction",
-//    "units": "1/m", "source": ..., "fds_case": <abs path>, "transform": [12 numbers, row-major 3x4],
+//    "units": "1/m", "source": ..., "fds_case": <the .smv relative to out_dir, caseRelativeTo>,
+//    "transform": [12 numbers, row-major 3x4],
 //    "keyframes": [{"time": 10.03, "vdb": "corridor_plot3d_0000_t10.03.vdb", "grid": "extinction"}, ...]}
 // The "keyframes" array can be pasted into a scene medium's "keyframes" (docs/scene-format.md,
 // core/media_loader.cpp) when the scene file sits in the output directory (paths are relative).

@@ -54,6 +54,10 @@ TEST(CmdFds, Fds2VdbWritesKeyframes) {
   EXPECT_NEAR(j["keyframes"][0]["time"].get<double>(), 30.0, 0.05);
   EXPECT_TRUE(fs::exists(d / j["keyframes"][1]["vdb"].get<std::string>()));
   EXPECT_EQ(j["transform"][3], 1.0);
+  // The case is recorded relative to the output folder, and resolves from there.
+  const fs::path fds_case = j["fds_case"].get<std::string>();
+  EXPECT_TRUE(fds_case.is_relative()) << fds_case;
+  EXPECT_TRUE(fs::equivalent(d / fds_case, kSmv)) << fds_case;
   fs::remove_all(d);
 }
 

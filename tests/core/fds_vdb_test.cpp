@@ -99,12 +99,17 @@ TEST(FdsVdb, TwoMeshCaseWrittenAndReadBack) {
   EXPECT_EQ(j["keyframes"][0]["vdb"], written[0].file);
   EXPECT_EQ(j["keyframes"][0]["grid"], "extinction");
   EXPECT_EQ(j["transform"][11], 1.0);
+  // Provenance relative to the output folder (no absolute path of this machine in the files), and
+  // it resolves to the case from there.
+  EXPECT_EQ(j["fds_case"], "../case/two.smv");
+  EXPECT_TRUE(fs::equivalent(dir / "out" / j["fds_case"].get<std::string>(), dir / "case" / "two.smv"));
   openvdb::io::File file((dir / "out" / written[0].file).string());
   file.open();
   auto base = file.readGrid("extinction");
   file.close();
   auto grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   ASSERT_TRUE(grid);
+  EXPECT_EQ(grid->metaValue<std::string>("fds_case"), "../case/two.smv");
   EXPECT_NEAR(grid->voxelSize()[0], 0.1, 1e-12);
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> ux(0.0, 2.0), uy(0.0, 0.8), uz(0.0, 0.6);
@@ -117,5 +122,31 @@ TEST(FdsVdb, TwoMeshCaseWrittenAndReadBack) {
   ASSERT_EQ(kfs.size(), 2u);
   EXPECT_FLOAT_EQ(kfs[1].time, 5.0f);
   EXPECT_EQ(kfs[0].grid->activeVoxelCount(), 0);  // frame 0 is clear air
+  fs::remove_all(dir);
+}
+
+// fds_case is written relative to the output folder whatever form the paths were given in
+// (relative to the working directory, with "..", through a symlink), and stays absolute only when
+// no relative path exists.
+TEST(FdsVdb, CaseRecordedRelativeToTheOutputFolder) {
+  const fs::path dir = tempDir("rel");
+  fs::create_directories(dir / "data" / "fds");
+  fs::create_directories(dir / "scenes" / "s" / "smoke");
+  std::ofstream(dir / "data" / "fds" / "c.smv") << "";
+  EXPECT_EQ(caseRelativeTo((dir / "data/fds/c.smv").string(), (dir / "scenes/s/smoke").string()),
+            "../../../data/fds/c.smv");
+  EXPECT_EQ(caseRelativeTo((dir / "scenes/../data/fds/c.smv").string(), (dir / "scenes/s/smoke/").string()),
+            "../../../data/fds/c.smv");
+  EXPECT_EQ(caseRelativeTo((dir / "data/fds/c.smv").string(), (dir / "data/fds").string()), "c.smv");
+  // A not-yet-existing output folder, and one reached through a symlink.
+  EXPECT_EQ(caseRelativeTo((dir / "data/fds/c.smv").string(), (dir / "new/out").string()), "../../data/fds/c.smv");
+  fs::create_directory_symlink(dir / "scenes" / "s", dir / "link");
+  EXPECT_EQ(caseRelativeTo((dir / "data/fds/c.smv").string(), (dir / "link/smoke").string()),
+            "../../../data/fds/c.smv");
+  // Relative to the working directory.
+  const fs::path cwd = fs::current_path();
+  fs::current_path(dir);
+  EXPECT_EQ(caseRelativeTo("data/fds/c.smv", "scenes/s/smoke"), "../../../data/fds/c.smv");
+  fs::current_path(cwd);
   fs::remove_all(dir);
 }
