@@ -29,6 +29,37 @@ std::string fmt(double v, int digits = 3) {
 
 std::string fmtTime(double t) { return fmt(t, 6) + " s"; }
 
+// The rendered verdict of a row as shown; rows files written before the decision existed (no
+// rendered_decision) fall back to the flag.
+std::string renderedVerdict(const VisibilityRow& r) {
+  if (r.rendered_decision.empty()) return r.rendered_visible ? "visible" : "lost";
+  if (r.rendered_decision == "not_visible") return "not visible";
+  if (r.rendered_decision == "no_signal") return "no signal";
+  return r.rendered_decision;
+}
+
+// "C = 0.123 ± 0.004" (the ± only when the row has a standard error).
+std::string contrastText(const VisibilityRow& r) {
+  return "C = " + fmt(r.contrast, 3) + (r.contrast_stderr > 0 ? " ± " + fmt(r.contrast_stderr, 2) : "");
+}
+
+// Why a rendered row is not visible, for the summary.
+std::string renderedLossReason(const VisibilityRow& r) {
+  if (!r.rendered_valid) return " (" + r.reason + ")";
+  if (r.rendered_decision == "no_signal")
+    return " (no signal: sign and surround both render dark; counted as not visible)";
+  if (r.rendered_decision == "indeterminate") {
+    if (r.reason.find("mostly dark") != std::string::npos)
+      return " (rendered contrast undetermined: " + r.reason.substr(r.reason.find(':') + 2) +
+             "; counted as not visible)";
+    return " (rendered contrast " + contrastText(r) + " cannot be told from the threshold " + fmt(r.threshold, 2) +
+           " at " + fmt(r.decision_z, 2) + " standard errors; counted as not visible)";
+  }
+  return " (rendered contrast " + fmt(std::fabs(r.contrast), 2) +
+         (r.contrast_stderr > 0 ? " ± " + fmt(r.contrast_stderr, 2) : "") + " below the threshold " +
+         fmt(r.threshold, 2) + ")";
+}
+
 std::string readBinary(const std::string& path, bool* ok) {
   std::ifstream in(path, std::ios::binary);
   *ok = bool(in);
@@ -287,14 +318,17 @@ std::vector<std::string> plainLanguageSummary(const std::vector<VisibilityRow>& 
     done.insert(sign);
     std::string s;
     if (!loss) {
+      bool z_known = false;
+      double z = 0;
+      for (const auto& r : rows)
+        if (r.sign == sign && r.has_rendered && !r.rendered_decision.empty()) z_known = true, z = r.decision_z;
       s = "Sign " + sign + " stays visible from every route point up to t = " + fmtTime(t_end) +
-          " (rendered contrast at or above the threshold).";
+          (z_known ? " (rendered contrast above the threshold by at least " + fmt(z, 2) + " standard errors)."
+                   : " (rendered contrast at or above the threshold).");
     } else {
       const VisibilityRow* r = findRow(rows, sign, loss->route, loss->point, loss->time_s);
       std::string why;
-      if (r) why = r->rendered_valid ? " (rendered contrast " + fmt(std::fabs(r->contrast), 2) + " below the threshold " +
-                                           fmt(r->threshold, 2) + ")"
-                                     : " (" + r->reason + ")";
+      if (r) why = renderedLossReason(*r);
       s = "Sign " + sign + " is lost from route point " + std::to_string(loss->point) + " at t = " +
           fmtTime(loss->time_s) + why + ".";
     }
@@ -355,8 +389,12 @@ std::string buildHtmlReport(const ReportInput& in) {
   h << "</ul>\n<p class=\"note\">Classic: V = min(C/K̄, V<sub>max</sub>) with the path-averaged extinction K̄ along the "
        "line of sight (Jin; FDSVisMap), visible iff V ≥ distance. Rendered: luminance of the sign and of its "
        "surround as the observer sees them (spectral rendering with the smoke, cd/m²), Weber contrast "
-       "C = (L<sub>sign</sub> − L<sub>bg</sub>)/L<sub>bg</sub>, visible iff |C| ≥ δ<sub>c</sub>. The rendered "
-       "visibility distance is the Jin-equivalent d + ln(|C|/δ<sub>c</sub>)/K̄.</p>\n";
+       "C = (L<sub>sign</sub> − L<sub>bg</sub>)/L<sub>bg</sub> with its Monte Carlo standard error σ<sub>C</sub> "
+       "(from independent renders of each view): visible only if |C| − zσ<sub>C</sub> ≥ δ<sub>c</sub>, not "
+       "visible if |C| + zσ<sub>C</sub> &lt; δ<sub>c</sub>, otherwise indeterminate (also when the sign or its "
+       "surround renders mostly dark, or both are dark: no signal); indeterminate and no signal count as not "
+       "visible (ASET included). The rendered visibility distance is the Jin-equivalent "
+       "d + ln((|C| − zσ<sub>C</sub>)/δ<sub>c</sub>)/K̄.</p>\n";
 
   const std::vector<std::string> signs = signsInOrder(rows);
   std::set<std::string> routes;
@@ -472,8 +510,7 @@ std::string buildHtmlReport(const ReportInput& in) {
     for (const VisibilityRow* r : picks) {
       h << "<div class=\"frame\"><div><b>" << htmlEscape(r->sign) << "</b> from " << htmlEscape(r->route) << " point "
         << r->point << ", t = " << htmlEscape(fmtTime(r->time_s)) << ": "
-        << (r->rendered_valid ? "C = " + fmt(r->contrast, 3) + (r->rendered_visible ? " (visible)" : " (lost)")
-                              : htmlEscape(r->reason))
+        << (r->rendered_valid ? htmlEscape(contrastText(*r) + " (" + renderedVerdict(*r) + ")") : htmlEscape(r->reason))
         << "</div>\n";
       for (const std::string* f : {&r->frame_false_colour, &r->frame_preview}) {
         if (f->empty()) continue;
@@ -505,7 +542,8 @@ std::string buildHtmlReport(const ReportInput& in) {
   // Rows.
   h << "<h2 id=\"rows\">Rows</h2>\n<table>\n<tr><th>t (s)</th><th class=\"l\">route</th><th>point</th><th "
        "class=\"l\">sign</th><th>distance (m)</th><th>K̄ (1/m)</th><th>V classic (m)</th><th>classic</th>"
-       "<th>L<sub>sign</sub> (cd/m²)</th><th>L<sub>bg</sub> (cd/m²)</th><th>C</th><th>rendered</th><th>V rendered "
+       "<th>L<sub>sign</sub> (cd/m²)</th><th>L<sub>bg</sub> (cd/m²)</th><th>C</th><th>σ<sub>C</sub></th>"
+       "<th>rendered</th><th>V rendered "
        "(m)</th><th>veil (cd/m²)</th></tr>\n";
   int n = 0;
   for (const auto& r : rows) {
@@ -520,13 +558,15 @@ std::string buildHtmlReport(const ReportInput& in) {
     else
       h << "<td>–</td><td>–</td><td>–</td>";
     if (r.has_rendered && r.rendered_valid)
-      h << "<td>" << fmt(r.l_sign) << "</td><td>" << fmt(r.l_bg) << "</td><td>" << fmt(r.contrast) << "</td><td class=\"v\">"
-        << (r.rendered_visible ? "visible" : "lost") << "</td><td>" << fmt(r.rendered_visibility_m) << "</td><td>"
-        << (r.has_veiling ? fmt(r.veil_sign) : "–") << "</td>";
+      h << "<td>" << fmt(r.l_sign) << "</td><td>" << fmt(r.l_bg) << "</td><td>" << fmt(r.contrast) << "</td><td>"
+        << (r.noise_renders > 0 || r.contrast_stderr > 0 ? fmt(r.contrast_stderr, 2) : "–") << "</td><td class=\"v\""
+        << (r.reason.empty() ? "" : " title=\"" + htmlEscape(r.reason) + "\"") << ">" << htmlEscape(renderedVerdict(r))
+        << "</td><td>" << fmt(r.rendered_visibility_m) << "</td><td>" << (r.has_veiling ? fmt(r.veil_sign) : "–")
+        << "</td>";
     else if (r.has_rendered)
-      h << "<td colspan=\"6\" class=\"l\">" << htmlEscape(r.reason) << "</td>";
+      h << "<td colspan=\"7\" class=\"l\">" << htmlEscape(r.reason) << "</td>";
     else
-      h << "<td>–</td><td>–</td><td>–</td><td>–</td><td>–</td><td>–</td>";
+      h << "<td>–</td><td>–</td><td>–</td><td>–</td><td>–</td><td>–</td><td>–</td>";
     h << "</tr>\n";
   }
   h << "</table>\n";

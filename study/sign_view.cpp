@@ -1,5 +1,6 @@
 #include "study/sign_view.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -114,17 +115,50 @@ VeilingEstimate estimateVeiling(const Scene& scene, const RayTracer& tracer, con
   return v;
 }
 
+uint64_t noiseRenderSeed(uint64_t seed, int k) {
+  if (k == 0) return seed;
+  // splitmix64 of (seed, k): independent streams for the sampler (core/sampler.h hashes it again).
+  uint64_t z = seed + 0x9e3779b97f4a7c15ull * uint64_t(k + 1);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+
 SignView renderSignView(const Scene& scene, const RayTracer& tracer, const SignSurface& sign, const Vec3& eye,
                         const SignViewParams& p, CacheState* cache) {
   SignView view;
   view.camera = observerCamera(eye, sign, p.width, p.height, p.up, p.sign_fill);
   view.masks = signMasks(view.camera, sign, p.masks);
   if (p.occlusion && view.masks.in_front) applyOcclusion(view.masks, view.camera, tracer, sign);
-  MethodResult r = renderWithMethod(p.method, scene, tracer, view.camera, p.settings, p.cache, cache);
-  view.image = std::move(r.image);
-  view.stats = std::move(r.stats);
+  const int K = std::max(1, p.noise_renders);
+  RenderSettings rs = p.settings;
+  rs.spp = std::max(1, (p.settings.spp + K - 1) / K);
+  std::vector<std::vector<float>> lum(static_cast<size_t>(K), std::vector<float>());
+  for (int k = 0; k < K; ++k) {
+    rs.seed = noiseRenderSeed(p.settings.seed, k);
+    MethodResult r = renderWithMethod(p.method, scene, tracer, view.camera, rs, p.cache, cache);
+    lum[size_t(k)] = luminanceMap(r.image);
+    if (k == 0) {
+      view.image = std::move(r.image);
+      view.stats = std::move(r.stats);
+      continue;
+    }
+    for (size_t i = 0; i < view.image.pixels.size(); ++i) view.image.pixels[i] += r.image.pixels[i];
+    for (const char* key : {"wall_seconds", "rays", "nonfinite_rejected"}) {
+      if (!view.stats.contains(key) || !r.stats.contains(key)) continue;
+      nlohmann::json& a = view.stats[key];
+      const nlohmann::json& b = r.stats[key];
+      if (a.is_number_unsigned() && b.is_number_unsigned()) a = a.get<uint64_t>() + b.get<uint64_t>();
+      else if (a.is_number_integer() && b.is_number_integer()) a = a.get<int64_t>() + b.get<int64_t>();
+      else if (a.is_number() && b.is_number()) a = a.get<double>() + b.get<double>();
+    }
+  }
+  if (K > 1)
+    for (Spectrum& px : view.image.pixels) px /= float(K);
+  view.stats["noise_renders"] = K;
+  view.stats["spp_per_render"] = rs.spp;
   view.luminance = luminanceMap(view.image);
-  view.contrast = renderedContrast(view.luminance, view.masks, p.contrast);
+  view.contrast = renderedContrast(lum, view.masks, p.contrast);
   if (p.veiling && view.contrast.valid) {
     const RadianceFn li = pathTracedRadiance(scene, tracer, p.settings.seed);
     view.veiling = estimateVeiling(scene, tracer, view.camera, view.image, view.masks, p.settings.time,
@@ -143,13 +177,21 @@ void fillRenderedColumns(VisibilityRow& row, const SignView& view, double v_max)
   row.contrast_stderr = c.contrast_stderr;
   row.threshold = c.threshold;
   row.rendered_visible = c.visible;
+  row.rendered_decision = decisionName(c.decision);
+  row.decision_z = c.decision_z;
+  row.noise_renders = c.renders;
   row.reason = c.reason;
   row.has_veiling = view.veiling.computed;
   row.veil_sign = view.veiling.veil_sign;
   row.veil_bg = view.veiling.veil_bg;
   row.transmittance = view.veiling.computed ? view.veiling.transmittance : 1.0;
+  // From the lower confidence bound of |C|: it is >= distance_m exactly when the row is visible
+  // (0 for no signal, dark masks and invalid views).
+  const bool decided = c.decision == RenderedDecision::Visible || c.decision == RenderedDecision::NotVisible ||
+                       (c.decision == RenderedDecision::Indeterminate && !c.dark_mask);
+  const double c_low = std::max(0.0, std::fabs(c.contrast) - c.decision_z * c.contrast_stderr);
   row.rendered_visibility_m =
-      c.valid ? renderedVisibilityDistance(c.contrast, c.threshold, row.distance_m, row.k_mean, v_max) : 0.0;
+      c.valid && decided ? renderedVisibilityDistance(c_low, c.threshold, row.distance_m, row.k_mean, v_max) : 0.0;
 }
 
 FrameFiles writeSignViewFrames(const SignView& view, const std::string& dir, const std::string& stem,

@@ -47,6 +47,11 @@ struct SignViewParams {
   float sign_fill = 0.4f;  // observerCamera
   std::string method = "pt";
   RenderSettings settings;  // spp, seed, time
+  // The view is rendered this many times with independent seeds (derived from settings.seed), each
+  // with ceil(spp / noise_renders) samples per pixel, so the cost stays that of one render at spp;
+  // the image is their mean and the spread gives the contrast's standard error
+  // (renderedContrast, study/visibility_rendered.h). >= 2 for an error estimate.
+  int noise_renders = 4;
   CacheParams cache;
   MaskParams masks;
   ContrastParams contrast;
@@ -57,19 +62,24 @@ struct SignViewParams {
 
 struct SignView {
   Camera camera;
-  Image image;
-  std::vector<float> luminance;  // cd/m²
+  Image image;                   // mean of the noise_renders renders
+  std::vector<float> luminance;  // cd/m², of `image`
   SignMasks masks;
   RenderedContrast contrast;
   VeilingEstimate veiling;
-  nlohmann::json stats;  // the render method's stats
+  nlohmann::json stats;  // the render method's stats (first render; wall_seconds, rays and
+                         // nonfinite_rejected summed over the renders; noise_renders, spp_per_render)
 };
+
+// Seed of render k (0-based) of a sign view: k = 0 keeps `seed`, the others are hashed from it.
+uint64_t noiseRenderSeed(uint64_t seed, int k);
 
 SignView renderSignView(const Scene& scene, const RayTracer& tracer, const SignSurface& sign, const Vec3& eye,
                         const SignViewParams& params, CacheState* cache = nullptr);
 
-// Fills the rendered columns of `row` (has_rendered, luminances, contrast, flags, veiling, the
-// Jin-equivalent distance from row.k_mean and row.distance_m).
+// Fills the rendered columns of `row` (has_rendered, luminances, contrast and its standard error,
+// the decision, veiling, and the Jin-equivalent distance from row.k_mean and row.distance_m, taken
+// from the conservative |C| − z σ_C so that it reaches distance_m only for a "visible" row).
 void fillRenderedColumns(VisibilityRow& row, const SignView& view, double v_max = 30.0);
 
 struct FrameFiles {

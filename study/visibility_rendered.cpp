@@ -1,6 +1,8 @@
 #include "study/visibility_rendered.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <tuple>
 
@@ -203,44 +205,108 @@ double weberContrast(double l_target, double l_background, double dark_floor) {
   return (l_target - l_background) / std::max(l_background, dark_floor);
 }
 
+const char* decisionName(RenderedDecision d) {
+  switch (d) {
+    case RenderedDecision::Visible: return "visible";
+    case RenderedDecision::NotVisible: return "not_visible";
+    case RenderedDecision::Indeterminate: return "indeterminate";
+    case RenderedDecision::NoSignal: return "no_signal";
+    case RenderedDecision::Invalid: break;
+  }
+  return "invalid";
+}
+
+std::vector<float> meanLuminance(const std::vector<std::vector<float>>& renders) {
+  if (renders.empty()) return {};
+  std::vector<double> acc(renders[0].size(), 0.0);
+  for (const auto& r : renders)
+    for (size_t i = 0; i < acc.size() && i < r.size(); ++i) acc[i] += r[i];
+  std::vector<float> out(acc.size());
+  for (size_t i = 0; i < acc.size(); ++i) out[i] = float(acc[i] / double(renders.size()));
+  return out;
+}
+
 RenderedContrast renderedContrast(const std::vector<float>& luminance, const SignMasks& masks,
+                                  const ContrastParams& params) {
+  return renderedContrast(std::vector<std::vector<float>>{luminance}, masks, params);
+}
+
+// Estimators (K renders, n pixels of a mask, v_ik the luminance of pixel i in render k):
+//   L = (1/n) Σ_i v̄_i with v̄_i = (1/K) Σ_k v_ik                        (pooled mean)
+//   σ²_pix(L) = (1/n²) Σ_i s_i² / K,  s_i² = Σ_k (v_ik − v̄_i)² / (K − 1)   (independent pixels)
+//   σ²_ren(L) = Σ_k (M_k − L)² / (K (K − 1)),  M_k = (1/n) Σ_i v_ik        (independent renders)
+// and for C = L_s / L_b − 1: σ_C,pix by first-order propagation of σ_pix (sign and surround
+// independent), σ_C,ren = sd of the K renders' own contrasts C_k / √K; σ_C = max of the two, so the
+// estimate neither misses pixel-correlated error nor rests on K − 1 degrees of freedom alone.
+RenderedContrast renderedContrast(const std::vector<std::vector<float>>& renders, const SignMasks& masks,
                                   const ContrastParams& params) {
   RenderedContrast r;
   r.threshold = params.threshold;
+  r.decision_z = params.decision_z;
+  const int K = int(renders.size());
+  r.renders = std::max(K, 1);
   if (!masks.in_front) {
     r.reason = "sign behind the observer";
     return r;
   }
-  if (luminance.size() != masks.label.size())
-    throw InputError("", "image", "luminance map has " + std::to_string(luminance.size()) +
-                                      " pixels, the sign masks " + std::to_string(masks.label.size()));
-  double s[3] = {0, 0, 0}, s2[3] = {0, 0, 0};
+  if (K == 0) throw InputError("", "image", "no rendered luminance map");
+  for (const auto& lum : renders)
+    if (lum.size() != masks.label.size())
+      throw InputError("", "image", "luminance map has " + std::to_string(lum.size()) +
+                                        " pixels, the sign masks " + std::to_string(masks.label.size()));
+  double s[3] = {0, 0, 0}, s2[3] = {0, 0, 0}, pixvar[3] = {0, 0, 0};
   int n[3] = {0, 0, 0};
-  for (size_t i = 0; i < luminance.size(); ++i) {
+  std::vector<double> sum_k[3], lit_k[3];
+  for (int l = 1; l < 3; ++l) sum_k[l].assign(size_t(K), 0.0), lit_k[l].assign(size_t(K), 0.0);
+  for (size_t i = 0; i < masks.label.size(); ++i) {
     const int l = masks.label[i];
     if (l == 0) continue;
-    const double v = luminance[i];
-    if (!std::isfinite(v)) {
+    bool finite = true;
+    double m = 0;
+    for (int k = 0; k < K; ++k) {
+      const double v = renders[size_t(k)][i];
+      finite = finite && std::isfinite(v);
+      m += v;
+    }
+    if (!finite) {
       ++r.rejected_pixels;
       continue;
     }
-    s[l] += v;
-    s2[l] += v * v;
+    m /= K;
+    double dev2 = 0;
+    for (int k = 0; k < K; ++k) {
+      const double v = renders[size_t(k)][i];
+      sum_k[l][size_t(k)] += v;
+      lit_k[l][size_t(k)] += v > 0 ? 1.0 : 0.0;
+      dev2 += (v - m) * (v - m);
+    }
+    if (K > 1) pixvar[l] += dev2 / (K - 1);
+    s[l] += m;
+    s2[l] += m * m;
     ++n[l];
   }
   r.sign_pixels = n[1];
   r.surround_pixels = n[2];
   auto mean = [&](int l) { return n[l] ? s[l] / n[l] : 0.0; };
-  auto stderr_ = [&](int l) {
+  // Variance of the pooled mean of mask l from the pixels: across the renders (K > 1) or, for one
+  // render, the scatter of the mask's pixels.
+  auto varPixels = [&](int l) {
+    if (K > 1) return n[l] ? pixvar[l] / (double(K) * n[l] * n[l]) : 0.0;
     if (n[l] < 2) return 0.0;
     const double m = s[l] / n[l];
-    const double var = std::max(0.0, (s2[l] - n[l] * m * m) / (n[l] - 1));
-    return std::sqrt(var / n[l]);
+    return std::max(0.0, (s2[l] - n[l] * m * m) / (n[l] - 1)) / n[l];
+  };
+  auto varRenders = [&](int l) {
+    if (K < 2 || !n[l]) return 0.0;
+    const double m = mean(l);
+    double v = 0;
+    for (int k = 0; k < K; ++k) v += (sum_k[l][size_t(k)] / n[l] - m) * (sum_k[l][size_t(k)] / n[l] - m);
+    return v / (double(K) * (K - 1));
   };
   r.l_sign = mean(1);
   r.l_bg = mean(2);
-  r.l_sign_stderr = stderr_(1);
-  r.l_bg_stderr = stderr_(2);
+  r.l_sign_stderr = std::sqrt(std::max(varPixels(1), varRenders(1)));
+  r.l_bg_stderr = std::sqrt(std::max(varPixels(2), varRenders(2)));
   if (n[1] < params.min_sign_pixels) {
     r.reason = "sign not resolved (" + std::to_string(n[1]) + " pixels)";
     return r;
@@ -249,20 +315,61 @@ RenderedContrast renderedContrast(const std::vector<float>& luminance, const Sig
     r.reason = "surround not resolved (" + std::to_string(n[2]) + " pixels)";
     return r;
   }
-  const double lb = std::max(r.l_bg, params.dark_floor_cd);
-  r.contrast = weberContrast(r.l_sign, r.l_bg, params.dark_floor_cd);
+  const double dark = params.dark_floor_cd;
+  const double lb = std::max(r.l_bg, dark);
+  r.contrast = weberContrast(r.l_sign, r.l_bg, dark);
   // First-order propagation for C = L_t / L_b − 1.
-  r.contrast_stderr =
-      std::sqrt(r.l_sign_stderr * r.l_sign_stderr + (r.l_sign / lb) * (r.l_sign / lb) * r.l_bg_stderr * r.l_bg_stderr) /
-      lb;
+  const double vs = varPixels(1), vb = varPixels(2);
+  r.contrast_stderr_pixels = std::sqrt(vs + (r.l_sign / lb) * (r.l_sign / lb) * vb) / lb;
+  if (K > 1) {
+    std::vector<double> ck(static_cast<size_t>(K), 0.0);
+    double cm = 0;
+    for (int k = 0; k < K; ++k) {
+      ck[size_t(k)] = weberContrast(sum_k[1][size_t(k)] / n[1], sum_k[2][size_t(k)] / n[2], dark);
+      cm += ck[size_t(k)] / K;
+    }
+    double v = 0;
+    for (double c : ck) v += (c - cm) * (c - cm);
+    r.contrast_stderr_renders = std::sqrt(v / (double(K) * (K - 1)));
+  }
+  r.contrast_stderr = std::max(r.contrast_stderr_pixels, r.contrast_stderr_renders);
   r.valid = std::isfinite(r.contrast) && std::isfinite(r.contrast_stderr);
   if (!r.valid) {
     r.reason = "non-finite contrast";
     r.contrast = 0;
-    r.contrast_stderr = 0;
+    r.contrast_stderr = r.contrast_stderr_pixels = r.contrast_stderr_renders = 0;
     return r;
   }
-  r.visible = std::fabs(r.contrast) >= params.threshold;
+  r.lit_sign = r.lit_bg = 1.0;
+  for (int k = 0; k < K; ++k) {
+    r.lit_sign = std::min(r.lit_sign, lit_k[1][size_t(k)] / n[1]);
+    r.lit_bg = std::min(r.lit_bg, lit_k[2][size_t(k)] / n[2]);
+  }
+  auto pct = [](double f) { return std::to_string(int(std::lround(100 * f))) + " %"; };
+  if (r.l_sign <= dark && r.l_bg <= dark) {
+    r.decision = RenderedDecision::NoSignal;
+    r.reason = "no signal: sign and surround both darker than the floor";
+  } else if (r.lit_sign < params.min_lit_fraction || r.lit_bg < params.min_lit_fraction) {
+    r.decision = RenderedDecision::Indeterminate;
+    r.dark_mask = true;
+    const bool sign_dark = r.lit_sign < params.min_lit_fraction;
+    r.reason = std::string("indeterminate: ") + (sign_dark ? "sign" : "surround") + " mostly dark (" +
+               pct(sign_dark ? r.lit_sign : r.lit_bg) + " of its pixels received light); raise spp";
+  } else {
+    const double c = std::fabs(r.contrast), m = params.decision_z * r.contrast_stderr;
+    if (c - m >= params.threshold) {
+      r.decision = RenderedDecision::Visible;
+    } else if (c + m < params.threshold) {
+      r.decision = RenderedDecision::NotVisible;
+    } else {
+      r.decision = RenderedDecision::Indeterminate;
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "indeterminate: |C| = %.3g within %.3g standard errors (%.2g) of the threshold",
+                    c, params.decision_z, r.contrast_stderr);
+      r.reason = buf;
+    }
+  }
+  r.visible = r.decision == RenderedDecision::Visible;
   return r;
 }
 

@@ -8,9 +8,17 @@
 //   * surround — an annulus outside the outline, from `gap_px` to `gap_px + width` pixels, where
 //                width = `annulus_width_px`, or `annulus_width_rel` · sqrt(projected sign area).
 // Luminances are means over the masks (cd/m², K_m ∫ V(λ) L_λ dλ per pixel, core/spectrum.h):
-//   L_sign, L_bg, Weber contrast  C = (L_sign − L_bg) / L_bg,  visible iff |C| ≥ δ_c,
-// with δ_c configurable (default 0.05, which matches Jin's C = 3 through Koschmieder's law:
-// ln(1/0.05) ≈ 3.0; literature.md §3.1, §3.4).
+//   L_sign, L_bg, Weber contrast  C = (L_sign − L_bg) / L_bg,
+// with the threshold δ_c configurable (default 0.05, which matches Jin's C = 3 through Koschmieder's
+// law: ln(1/0.05) ≈ 3.0; literature.md §3.1, §3.4). The image is a Monte Carlo estimate, so C is
+// one too: from K independent renders of the view (different seeds) its standard error σ_C is
+// estimated (renderedContrast below), and the decision is
+//   visible        iff |C| − z σ_C ≥ δ_c,
+//   not visible    iff |C| + z σ_C < δ_c,
+//   indeterminate  otherwise, or when a mask is mostly dark (its variance cannot be estimated),
+//   no signal      when sign and surround are both darker than the floor,
+// with z = ContrastParams::decision_z (default 2). Only "visible" counts as visible (ASET, report):
+// for life safety a sign that cannot be shown visible is not visible. docs/visibility-rendered.md.
 //
 // Veiling luminance (Koschmieder's "airlight", the path radiance of the line of sight): a pixel's
 // radiance is L = τ·L_s + L_v, where τ is the (spectral) transmittance from the eye to the first
@@ -94,27 +102,52 @@ struct ContrastParams {
   double dark_floor_cd = 1e-6;    // L_bg below this is taken as this (keeps C finite in darkness)
   int min_sign_pixels = 4;        // fewer: the sign is not resolved (valid = false)
   int min_surround_pixels = 8;
+  double decision_z = 2.0;        // |C| must clear δ_c by this many standard errors either way
+  double min_lit_fraction = 0.5;  // each mask: at least this fraction of its pixels > 0 in every
+                                  // render, else its mean is too sparse to trust (indeterminate)
 };
+
+// The rendered verdict. Only Visible counts as visible.
+enum class RenderedDecision : uint8_t { Invalid = 0, Visible, NotVisible, Indeterminate, NoSignal };
+// "invalid", "visible", "not_visible", "indeterminate", "no_signal" (the rows' rendered_decision).
+const char* decisionName(RenderedDecision d);
 
 // C = (L_t − L_b) / max(L_b, floor).
 double weberContrast(double l_target, double l_background, double dark_floor = 1e-6);
 
 struct RenderedContrast {
-  double l_sign = 0, l_bg = 0;                // cd/m², means over the masks
-  double l_sign_stderr = 0, l_bg_stderr = 0;  // standard error of those means (pixel scatter)
-  double contrast = 0, contrast_stderr = 0;   // Weber contrast and its first-order standard error
-  double threshold = 0.05;
-  bool visible = false;  // valid && |contrast| >= threshold
+  double l_sign = 0, l_bg = 0;                // cd/m², means over the masks (all renders pooled)
+  double l_sign_stderr = 0, l_bg_stderr = 0;  // Monte Carlo standard errors of those means
+  double contrast = 0, contrast_stderr = 0;   // Weber contrast and its Monte Carlo standard error σ_C
+  // The two estimates σ_C is the larger of (K >= 2): per-pixel variance across the renders,
+  // propagated to first order assuming independent pixels; and the scatter of the K renders' own
+  // contrasts (catches errors correlated between pixels, e.g. shared cache records). With K = 1
+  // only the first exists and it is the pixel scatter inside each mask (noise plus real structure).
+  double contrast_stderr_pixels = 0, contrast_stderr_renders = 0;
+  int renders = 1;                            // K, independent renders behind the estimate
+  double lit_sign = 0, lit_bg = 0;            // fraction of mask pixels > 0, lowest over the renders
+  bool dark_mask = false;                     // a lit fraction below min_lit_fraction (indeterminate)
+  double threshold = 0.05, decision_z = 2.0;
+  RenderedDecision decision = RenderedDecision::Invalid;
+  bool visible = false;  // decision == Visible
   bool valid = false;    // enough sign and surround pixels, finite values
-  std::string reason;    // why not valid ("sign behind the observer", "sign not resolved", ...)
+  std::string reason;    // why not valid, indeterminate or no signal (empty when decided on C)
   int sign_pixels = 0, surround_pixels = 0;
-  int rejected_pixels = 0;  // non-finite luminance in a mask (not counted in the means)
+  int rejected_pixels = 0;  // non-finite luminance in a mask in any render (left out of every render)
 };
 
-// Mean luminance over the masks, contrast and the visibility flag. `luminance` is per pixel
-// (cd/m²), e.g. luminanceOf(image) or luminanceMap(image).
+// Mean luminance over the masks, contrast, its standard error and the decision, from K >= 1
+// independent renders of the same view (luminance per pixel, cd/m², e.g. luminanceMap(image)); the
+// pooled luminance is their per-pixel mean, so the renders should have equal spp.
+RenderedContrast renderedContrast(const std::vector<std::vector<float>>& renders, const SignMasks& masks,
+                                  const ContrastParams& params = {});
+// One render (K = 1): σ_C from the pixel scatter only, which over-states the noise where the
+// surround has structure and under-states it where few samples found light (the lit fraction rule
+// then applies). Prefer the K >= 2 form (renderSignView does).
 RenderedContrast renderedContrast(const std::vector<float>& luminance, const SignMasks& masks,
                                   const ContrastParams& params = {});
+// Per-pixel mean of K luminance maps of equal size.
+std::vector<float> meanLuminance(const std::vector<std::vector<float>>& renders);
 // Luminance per pixel, cd/m² (photometric() of each spectral pixel).
 std::vector<float> luminanceMap(const Image& image);
 

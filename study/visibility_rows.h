@@ -4,8 +4,10 @@
 //
 //   classic  (Jin / FDSVisMap, study/visibility_classic.h): path-averaged extinction K̄ along the line
 //            of sight, V = min(C / K̄, V_max), visible iff V >= distance and the line of sight is free;
-//   rendered (study/visibility_rendered.h): L_sign, L_bg (cd/m²), Weber contrast C_W, visible iff
-//            |C_W| >= δ_c; veiling luminance; and a Jin-equivalent distance (renderedVisibilityDistance).
+//   rendered (study/visibility_rendered.h): L_sign, L_bg (cd/m²), Weber contrast C_W and its Monte
+//            Carlo standard error σ, decided visible iff |C_W| − z σ >= δ_c (not visible iff
+//            |C_W| + z σ < δ_c, otherwise indeterminate, which counts as not visible); veiling
+//            luminance; and a Jin-equivalent distance (renderedVisibilityDistance).
 //
 // ASET per route point (FDSVisMap): the first time at which the point sees none of the signs.
 #include <functional>
@@ -41,14 +43,18 @@ struct VisibilityRow {
   bool has_rendered = false;
   bool rendered_valid = false;  // sign and surround resolved in the image
   double l_sign = 0, l_bg = 0;  // cd/m²
-  double contrast = 0, contrast_stderr = 0;
+  double contrast = 0, contrast_stderr = 0;  // Weber contrast and its Monte Carlo standard error
   double threshold = 0.05;
-  bool rendered_visible = false;
+  bool rendered_visible = false;      // rendered_decision == "visible"
+  std::string rendered_decision;      // visible | not_visible | indeterminate | no_signal | invalid
+                                      // ("" in rows files written before the decision existed)
+  double decision_z = 0;              // z: |C| had to clear the threshold by z standard errors
+  int noise_renders = 0;              // independent renders behind contrast_stderr
   bool has_veiling = false;
   double veil_sign = 0, veil_bg = 0;  // veiling luminance over the sign / surround masks, cd/m²
   double transmittance = 1;           // luminance-weighted τ eye -> sign
   double rendered_visibility_m = 0;   // Jin-equivalent distance from the rendered contrast
-  std::string reason;                 // why rendered_valid is false
+  std::string reason;                 // why rendered_valid is false, or why indeterminate / no signal
 
   // Frames (paths relative to the study output folder; empty = none).
   std::string frame_false_colour, frame_preview, frame_exr;

@@ -70,6 +70,8 @@ VisibilityStudyResult runVisibilityStudy(const Scene& scene, const RayTracer& tr
   RowsFile file;
   file.study = p.study;
   file.study["threshold"] = p.view.contrast.threshold;
+  file.study["decision_z"] = p.view.contrast.decision_z;
+  file.study["noise_renders"] = p.view.noise_renders;
   file.study["method"] = p.view.method;
   file.study["spp"] = p.view.settings.spp;
   file.study["image"] = std::to_string(p.view.width) + "x" + std::to_string(p.view.height);

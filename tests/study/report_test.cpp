@@ -175,5 +175,50 @@ TEST(Report, SvgPlotHandlesEmptyAndLogAxes) {
   EXPECT_NE(s.find(">1<"), std::string::npos);
 }
 
+// Rows carrying the Monte Carlo decision: the first loss is an indeterminate row (|C| above the
+// threshold at face value, but not by 2 standard errors), which the summary must call lost and
+// explain; a no-signal row likewise; the table shows σ_C and the decision.
+TEST(Report, IndeterminateAndNoSignalRowsAreLostAndSaySo) {
+  auto rows = studyRows();
+  for (auto& r : rows) {
+    r.noise_renders = 4;
+    r.decision_z = 2;
+    r.contrast_stderr = 0.01;
+    r.rendered_decision = r.rendered_visible ? "visible" : "not_visible";
+  }
+  // Point 0 at t = 10 s: C = 0.06 ± 0.01, indeterminate (0.06 − 0.02 < 0.05).
+  VisibilityRow* ind = nullptr;
+  for (auto& r : rows)
+    if (r.point == 0 && r.time_s == 10.0) ind = &r;
+  ASSERT_NE(ind, nullptr);
+  ind->contrast = 0.06;
+  ind->rendered_visible = false;
+  ind->rendered_decision = "indeterminate";
+  ind->reason = "indeterminate: |C| = 0.06 within 2 standard errors (0.01) of the threshold";
+  auto s = plainLanguageSummary(rows);
+  EXPECT_EQ(s[0].rfind("Sign EXIT-1 is lost from route point 0 at t = 10 s (rendered contrast C = 0.06 ± 0.01 cannot "
+                       "be told from the threshold 0.05 at 2 standard errors; counted as not visible)", 0),
+            0u)
+      << s[0];
+  ind->rendered_decision = "no_signal";
+  ind->contrast = 0;
+  s = plainLanguageSummary(rows);
+  EXPECT_NE(s[0].find("(no signal: sign and surround both render dark; counted as not visible)"), std::string::npos) << s[0];
+  ind->rendered_decision = "indeterminate";
+  ReportInput in;
+  in.rows = rows;
+  const std::string html = buildHtmlReport(in);
+  EXPECT_NE(html.find("<th>σ<sub>C</sub></th>"), std::string::npos);
+  EXPECT_NE(html.find(">indeterminate</td>"), std::string::npos);
+  EXPECT_NE(html.find(">not visible</td>"), std::string::npos);
+  EXPECT_NE(html.find("title=\"indeterminate: |C| = 0.06"), std::string::npos);
+  // A sign that stays visible says by how many standard errors.
+  for (auto& r : rows) r.rendered_visible = true, r.rendered_decision = "visible", r.classic_visible = true;
+  EXPECT_EQ(plainLanguageSummary(rows)[0].rfind("Sign EXIT-1 stays visible from every route point up to t = 60 s "
+                                                "(rendered contrast above the threshold by at least 2 standard errors).",
+                                                0),
+            0u);
+}
+
 }  // namespace
 }  // namespace smokevis

@@ -11,7 +11,10 @@
 #include <gtest/gtest.h>
 
 #include "core/geometry.h"
+#include "core/media.h"
+#include "core/scene_loader.h"
 #include "tests/common/test_scenes.h"
+#include "tests/validation/visibility_furnace.h"
 
 namespace smokevis {
 namespace {
@@ -99,6 +102,152 @@ TEST(SignView, ObstructionRemovesSignPixels) {
   const SignView v = renderSignView(f.scene, tracer, f.sign, eye, p);
   ASSERT_TRUE(v.contrast.valid);
   EXPECT_NEAR(v.contrast.l_sign, 25, 0.03);
+}
+
+
+// ---- Monte Carlo noise and the decision (docs/visibility-rendered.md, "Monte Carlo error") ----
+
+namespace noise {
+
+// The bundled FDS corridor (scenes/fds-corridor), smoke from FDS's PLOT3D dumps.
+const Scene& corridor() {
+  static const Scene s = loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/fds-corridor/scene.json");
+  return s;
+}
+
+// Path-averaged extinction K̄ (1/m) from `a` to `b` at time t (midpoint rule, 2 cm steps).
+double pathExtinction(const Scene& s, const Vec3& a, const Vec3& b, float t) {
+  const int n = std::max(1, int(length(b - a) / 0.02f));
+  double k = 0;
+  for (int i = 0; i < n; ++i) {
+    const Vec3 p = a + (b - a) * ((float(i) + 0.5f) / float(n));
+    for (const auto& m : s.media) k += m->referenceExtinction(p, t);
+  }
+  return k / n;
+}
+
+}  // namespace noise
+
+// The exit sign over the door of the bundled corridor, seen at t = 120 s from 3, 5 and 7 m down the
+// route: the smoke between is optically very thick (K̄ d ≥ 20 is checked, e^{-20} ≈ 2e-9 of the
+// sign's light gets through; the classic rule says lost). Whatever the seed, the rendered metric
+// must not call it visible: the view is no signal, indeterminate or not visible.
+TEST(SignViewNoise, SignBehindVeryThickSmokeIsNeverVisible) {
+  const Scene& s = noise::corridor();
+  RayTracer tracer(s);
+  const SignSurface sign = signSurfaceFromScene(s, "exit_sign");
+  SignViewParams p;
+  p.width = p.height = 32;
+  p.up = s.camera.up;
+  p.settings.spp = 16;  // 4 renders of 4 spp: cheap and noisy on purpose
+  p.settings.time = 120.0f;
+  int face_value_visible = 0, views = 0;
+  for (const float x : {3.0f, 5.0f, 7.0f}) {
+    const Vec3 eye{x, 1.0f, 1.8f};
+    const double kd = noise::pathExtinction(s, eye, sign.centroid, 120.0f) * length(sign.centroid - eye);
+    ASSERT_GE(kd, 20.0) << "x = " << x << ": the smoke is not as thick as this test assumes";
+    for (uint64_t seed = 1; seed <= 6; ++seed) {
+      p.settings.seed = seed;
+      const SignView v = renderSignView(s, tracer, sign, eye, p);
+      const RenderedContrast& c = v.contrast;
+      SCOPED_TRACE("x = " + std::to_string(x) + ", seed " + std::to_string(seed) + ": " + decisionName(c.decision) +
+                   ", C = " + std::to_string(c.contrast) + " ± " + std::to_string(c.contrast_stderr) + ", " + c.reason);
+      EXPECT_FALSE(c.visible);
+      EXPECT_NE(c.decision, RenderedDecision::Visible);
+      VisibilityRow row;
+      row.distance_m = length(sign.centroid - eye);
+      row.k_mean = kd / row.distance_m;
+      fillRenderedColumns(row, v);
+      EXPECT_FALSE(row.rendered_visible);
+      EXPECT_NE(row.rendered_decision, "visible");
+      EXPECT_LT(row.rendered_visibility_m, row.distance_m);  // the Jin-equivalent distance agrees
+      ++views;
+      face_value_visible += c.valid && std::fabs(c.contrast) >= c.threshold;  // the rule before
+    }
+  }
+  std::printf("  thick smoke: %d of %d views had |C| >= threshold at face value; none decided visible\n",
+              face_value_visible, views);
+}
+
+// The same sign in clear air (the corridor's medium removed), from 2 and 6 m: clearly visible
+// (an emitting 200 cd/m² sign against lit walls), for every seed, with a standard error > 0 (the
+// surround is lit by sampled luminaires, so it is noisy) far below |C|.
+TEST(SignViewNoise, ClearlyVisibleSignInClearAirIsVisible) {
+  Scene s = noise::corridor();
+  s.media.clear();
+  RayTracer tracer(s);
+  const SignSurface sign = signSurfaceFromScene(s, "exit_sign");
+  SignViewParams p;
+  p.width = p.height = 32;
+  p.up = s.camera.up;
+  p.settings.spp = 16;
+  for (const float x : {4.0f, 8.0f})
+    for (uint64_t seed = 1; seed <= 3; ++seed) {
+      p.settings.seed = seed;
+      const SignView v = renderSignView(s, tracer, sign, {x, 1.0f, 1.8f}, p);
+      const RenderedContrast& c = v.contrast;
+      SCOPED_TRACE("x = " + std::to_string(x) + ", seed " + std::to_string(seed) + ": C = " +
+                   std::to_string(c.contrast) + " ± " + std::to_string(c.contrast_stderr) + ", " + c.reason);
+      EXPECT_EQ(c.decision, RenderedDecision::Visible);
+      EXPECT_TRUE(c.visible);
+      EXPECT_EQ(c.renders, 4);
+      EXPECT_GT(c.contrast_stderr, 0.0);
+      EXPECT_LT(c.decision_z * c.contrast_stderr, 0.2 * std::fabs(c.contrast));
+    }
+}
+
+// The standard error against the spread of independent estimates: a black target in the volume
+// white furnace (tests/validation/visibility_furnace.h), where the surround is exactly L_e and the
+// target's airlight is binomial noise (a path either scatters before the target, L_e, or reaches
+// it, 0). 24 views with different seeds: the sample standard deviation of their contrasts is the
+// true standard error (to ±15 % for 23 degrees of freedom at one sigma); the views' reported σ_C
+// must match it. Each of the two estimates behind σ_C is checked too.
+TEST(SignViewNoise, StandardErrorMatchesTheSpreadOfIndependentRenders) {
+  FurnaceScene f = furnaceScene(6.0f, 100.0, 0.5f, 0.1f, 0.0);
+  RayTracer tracer(f.scene);
+  SignViewParams p;
+  p.width = p.height = 24;
+  p.occlusion = false;
+  p.settings.spp = 16;
+  const int n = 24;
+  std::vector<double> c, se, se_pix, se_ren;
+  for (int i = 0; i < n; ++i) {
+    p.settings.seed = uint64_t(100 + i);
+    const SignView v = renderSignView(f.scene, tracer, f.target, {0, 0, 2.0f}, p);
+    ASSERT_TRUE(v.contrast.valid) << v.contrast.reason;
+    c.push_back(v.contrast.contrast);
+    se.push_back(v.contrast.contrast_stderr);
+    se_pix.push_back(v.contrast.contrast_stderr_pixels);
+    se_ren.push_back(v.contrast.contrast_stderr_renders);
+  }
+  auto mean = [](const std::vector<double>& x) {
+    double m = 0;
+    for (double v : x) m += v / double(x.size());
+    return m;
+  };
+  auto rms = [](const std::vector<double>& x) {
+    double m = 0;
+    for (double v : x) m += v * v / double(x.size());
+    return std::sqrt(m);
+  };
+  const double cm = mean(c);
+  double var = 0;
+  for (double v : c) var += (v - cm) * (v - cm) / (n - 1);
+  const double spread = std::sqrt(var);
+  std::printf("  furnace: C = %.4f, spread of %d views %.5f; reported sigma_C rms %.5f (pixels %.5f, renders %.5f)\n",
+              cm, n, spread, rms(se), rms(se_pix), rms(se_ren));
+  EXPECT_NEAR(cm, -std::exp(-0.5 * 2.0), 0.05 * std::exp(-1.0));  // and it is the right contrast
+  // Pixel-based estimate: many degrees of freedom, unbiased for independent pixels.
+  EXPECT_NEAR(rms(se_pix) / spread, 1.0, 0.35);
+  // Render-based: 3 degrees of freedom per view, unbiased in the mean square.
+  EXPECT_NEAR(rms(se_ren) / spread, 1.0, 0.35);
+  // The reported one is the larger of the two: conservative, but not by much.
+  EXPECT_GT(rms(se) / spread, 0.75);
+  EXPECT_LT(rms(se) / spread, 1.6);
+  // And it covers: |C_i − mean| < 2 σ_i for most views (≈ 95 % if σ is right).
+  int inside = 0;
+  for (int i = 0; i < n; ++i) inside += std::fabs(c[size_t(i)] - cm) < 2 * se[size_t(i)];
+  EXPECT_GE(inside, n * 3 / 4);
 }
 
 }  // namespace

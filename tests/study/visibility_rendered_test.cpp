@@ -220,6 +220,144 @@ TEST(VisibilityRendered, UnresolvedSign) {
   EXPECT_NE(r.reason.find("not resolved"), std::string::npos);
 }
 
+// ---- Monte Carlo error and the decision, on synthetic renders with known statistics ----
+
+struct SyntheticView {
+  SignMasks masks;
+  std::vector<size_t> sign, surround;  // pixel indices
+};
+SyntheticView syntheticView() {
+  SyntheticView v;
+  MaskParams mp;
+  mp.annulus_width_px = 4;
+  v.masks = signMasks(testCamera(), signSurfaceFromQuad({-0.25f, -0.25f, 1}, {0.25f, -0.25f, 1}, {0.25f, 0.25f, 1},
+                                                         {-0.25f, 0.25f, 1}),
+                      mp);
+  for (size_t i = 0; i < v.masks.label.size(); ++i) {
+    if (v.masks.label[i] == uint8_t(MaskLabel::Sign)) v.sign.push_back(i);
+    if (v.masks.label[i] == uint8_t(MaskLabel::Surround)) v.surround.push_back(i);
+  }
+  return v;
+}
+
+// Two renders; sign pixels 110 ± a, surround 100 exactly, so C = 0.1. `correlated`: every sign pixel
+// is +a in render 0 and −a in render 1 (an error shared by the whole mask, as a cache record would
+// make it); otherwise alternate pixels go the other way (independent-like, the mask means agree).
+std::vector<std::vector<float>> twoRenders(const SyntheticView& v, float a, bool correlated) {
+  std::vector<std::vector<float>> r(2, std::vector<float>(v.masks.label.size(), 50.0f));
+  for (size_t j = 0; j < v.sign.size(); ++j) {
+    const float e = (correlated || j % 2 == 0) ? a : -a;
+    r[0][v.sign[j]] = 110.0f + e;
+    r[1][v.sign[j]] = 110.0f - e;
+  }
+  for (size_t i : v.surround) r[0][i] = r[1][i] = 100.0f;
+  return r;
+}
+
+TEST(VisibilityRenderedNoise, StandardErrorsFromIndependentRenders) {
+  const SyntheticView v = syntheticView();
+  const double n = double(v.sign.size());
+  ASSERT_EQ(v.sign.size(), 256u);
+  // Per pixel: 2 values 110 ± a, sample variance 2a², variance of the pixel mean a²; the mask mean's
+  // variance a²/n. Correlated: the renders' own means are 110 ± a, so σ_ren(L_sign) = a.
+  RenderedContrast c = renderedContrast(twoRenders(v, 2.0f, true), v.masks);
+  ASSERT_TRUE(c.valid) << c.reason;
+  EXPECT_EQ(c.renders, 2);
+  EXPECT_NEAR(c.contrast, 0.1, 1e-9);
+  EXPECT_NEAR(c.contrast_stderr_pixels, 2.0 / std::sqrt(n) / 100.0, 1e-9);
+  EXPECT_NEAR(c.contrast_stderr_renders, 2.0 / 100.0, 1e-9);
+  EXPECT_NEAR(c.contrast_stderr, 0.02, 1e-9);  // the larger
+  EXPECT_NEAR(c.l_sign_stderr, 2.0, 1e-9);
+  EXPECT_EQ(c.decision, RenderedDecision::Visible);  // 0.1 − 2 · 0.02 = 0.06 ≥ 0.05
+  // Independent-like: the renders agree on the mean, only the pixel estimate sees the noise.
+  c = renderedContrast(twoRenders(v, 2.0f, false), v.masks);
+  EXPECT_NEAR(c.contrast_stderr_renders, 0.0, 1e-9);
+  EXPECT_NEAR(c.contrast_stderr, 2.0 / std::sqrt(n) / 100.0, 1e-9);
+  EXPECT_EQ(c.decision, RenderedDecision::Visible);
+}
+
+TEST(VisibilityRenderedNoise, DecisionNeedsTheThresholdClearedByZStandardErrors) {
+  const SyntheticView v = syntheticView();
+  ContrastParams cp;  // δ_c = 0.05, z = 2
+  // C = 0.1, σ_C = a / 100: visible iff 0.1 − 2a/100 ≥ 0.05, i.e. a ≤ 2.5.
+  RenderedContrast c = renderedContrast(twoRenders(v, 3.0f, true), v.masks, cp);
+  EXPECT_NEAR(c.contrast_stderr, 0.03, 1e-6);
+  EXPECT_EQ(c.decision, RenderedDecision::Indeterminate);
+  EXPECT_FALSE(c.visible);  // within 2 σ of the threshold: not shown visible
+  EXPECT_NE(c.reason.find("within 2 standard errors"), std::string::npos) << c.reason;
+  cp.decision_z = 1.0;  // 0.1 − 0.03 ≥ 0.05
+  EXPECT_EQ(renderedContrast(twoRenders(v, 3.0f, true), v.masks, cp).decision, RenderedDecision::Visible);
+  cp.decision_z = 2.0;
+  // Not visible needs |C| + 2σ < δ_c: surround 100, sign 101 ± 1 (C = 0.01, σ = 0.01) is; ± 2.5 is not.
+  for (const float a : {1.0f, 2.5f}) {
+    auto r = twoRenders(v, a, true);
+    for (size_t i : v.sign) r[0][i] -= 9.0f, r[1][i] -= 9.0f;
+    c = renderedContrast(r, v.masks, cp);
+    EXPECT_NEAR(c.contrast, 0.01, 1e-6);
+    EXPECT_EQ(c.decision, a < 2 ? RenderedDecision::NotVisible : RenderedDecision::Indeterminate) << a;
+    EXPECT_FALSE(c.visible);
+  }
+  // Negative contrast decides on |C| alike: sign 80 ± 2 against 100 (C = −0.2, σ = 0.02).
+  auto r = twoRenders(v, 2.0f, true);
+  for (size_t i : v.sign) r[0][i] -= 30.0f, r[1][i] -= 30.0f;
+  EXPECT_EQ(renderedContrast(r, v.masks, cp).decision, RenderedDecision::Visible);
+  EXPECT_STREQ(decisionName(RenderedDecision::NotVisible), "not_visible");
+  EXPECT_STREQ(decisionName(RenderedDecision::NoSignal), "no_signal");
+}
+
+// What fooled the metric before: views with no light, or light in a few pixels only.
+TEST(VisibilityRenderedNoise, DarkViewsAreNeverVisible) {
+  const SyntheticView v = syntheticView();
+  const size_t np = v.masks.label.size();
+  // All black, in every render: no signal (C would be 0 / floor − 1 ... = 0, and σ = 0).
+  RenderedContrast c = renderedContrast(std::vector<std::vector<float>>(4, std::vector<float>(np, 0.0f)), v.masks);
+  EXPECT_TRUE(c.valid);
+  EXPECT_EQ(c.decision, RenderedDecision::NoSignal);
+  EXPECT_FALSE(c.visible);
+  // A sign of zeros against a surround where a few pixels found light, the same ones in every
+  // render (so neither standard error sees any noise): C = −1 with σ = 0, which the face-value rule
+  // called visible. The sign mask is dark: indeterminate.
+  std::vector<std::vector<float>> r(4, std::vector<float>(np, 0.0f));
+  for (auto& lum : r)
+    for (size_t j = 0; j < v.surround.size(); j += 10) lum[v.surround[j]] = 0.5f;
+  c = renderedContrast(r, v.masks);
+  EXPECT_NEAR(c.contrast, -1.0, 1e-12);
+  EXPECT_NEAR(c.contrast_stderr, 0.0, 1e-12);
+  EXPECT_EQ(c.decision, RenderedDecision::Indeterminate);
+  EXPECT_TRUE(c.dark_mask);
+  EXPECT_FALSE(c.visible);
+  EXPECT_NE(c.reason.find("sign mostly dark (0 %"), std::string::npos) << c.reason;
+  // The mirror: a few lucky sign pixels against a black surround (C huge), and a lit sign against
+  // a surround lit in only 40 % of its pixels.
+  for (auto& lum : r) {
+    std::fill(lum.begin(), lum.end(), 0.0f);
+    for (size_t j = 0; j < v.sign.size(); j += 10) lum[v.sign[j]] = 0.5f;
+  }
+  EXPECT_EQ(renderedContrast(r, v.masks).decision, RenderedDecision::Indeterminate);
+  for (auto& lum : r) {
+    for (size_t i : v.sign) lum[i] = 100.0f;
+    for (size_t j = 0; j < v.surround.size(); ++j) lum[v.surround[j]] = j % 5 < 2 ? 10.0f : 0.0f;
+  }
+  c = renderedContrast(r, v.masks);
+  EXPECT_EQ(c.decision, RenderedDecision::Indeterminate);
+  EXPECT_NEAR(c.lit_bg, 0.4, 0.01);
+  EXPECT_NE(c.reason.find("surround mostly dark"), std::string::npos) << c.reason;
+  // Lit in 60 %: decided on C (L_bg = 6, C = 100 / 6 − 1, σ = 0 here).
+  for (auto& lum : r)
+    for (size_t j = 0; j < v.surround.size(); ++j) lum[v.surround[j]] = j % 5 < 3 ? 10.0f : 0.0f;
+  c = renderedContrast(r, v.masks);
+  EXPECT_EQ(c.decision, RenderedDecision::Visible) << c.reason;
+  // One render only: the pixel scatter stands in for the noise, the dark rules apply alike.
+  EXPECT_EQ(renderedContrast(std::vector<float>(np, 0.0f), v.masks).decision, RenderedDecision::NoSignal);
+  // A pixel that is non-finite in any render is left out of all of them.
+  r = twoRenders(v, 2.0f, true);
+  r[1][v.sign[3]] = NAN;
+  c = renderedContrast(r, v.masks);
+  EXPECT_EQ(c.rejected_pixels, 1);
+  EXPECT_EQ(c.sign_pixels, 255);
+  EXPECT_NEAR(c.contrast, 0.1, 1e-9);
+}
+
 TEST(VisibilityRendered, LuminanceMapIsPhotometric) {
   Image img(2, 1);
   img.at(0, 0) = Spectrum(0.01f);
