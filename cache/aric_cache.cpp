@@ -29,6 +29,7 @@ Bounds3 worldFor(const Scene& scene, float rmax) {
 AricCache::AricCache(const Scene& scene, const AricSettings& s) : s_(s) {
   lp_.alpha_max = s.alpha_max;
   index_.reset(worldFor(scene, s.rmax));
+  zone_index_.reset(index_.world());
 }
 
 bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec3& p, const Vec3& n,
@@ -166,16 +167,16 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
   return true;
 }
 
-bool AricCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum) const {
+bool AricCache::interpolate(const AricQuery& q, Spectrum* E, float* weight_sum) const {
   float wsum = 0;
   Spectrum acc(0.0f);
-  index_.forEachContaining(p, [&](uint32_t id) {
-    float w;
-    Spectrum v;
-    if (aricContribution(records_[id], p, n, lp_, &w, &v)) {
-      wsum += w;
-      acc += v;
-    }
+  const RecordIndex& index = q.lp.zone_scale <= 1.0f ? zone_index_ : index_;
+  index.forEachContaining(q.p, [&](uint32_t id) {
+    const AricRecord& R = records_[id];
+    AricHit hit;
+    if (!aricWeight(R, q, &hit)) return;
+    wsum += hit.w;
+    aricAccumulate(R, q, hit, &acc);
   });
   if (weight_sum) *weight_sum = wsum;
   if (!(wsum > 0)) return false;
@@ -183,48 +184,35 @@ bool AricCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_
   return true;
 }
 
+bool AricCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum) const {
+  return interpolate(AricQuery(p, n, lp_), E, weight_sum);
+}
+
 bool AricCache::lookupRelaxed(const Vec3& p, const Vec3& n, Spectrum* E) const {
   AricLookupParams relaxed = lp_;
   relaxed.zone_scale = kIndexScale;
-  float wsum = 0;
-  Spectrum acc(0.0f);
-  index_.forEachContaining(p, [&](uint32_t id) {
-    float w;
-    Spectrum v;
-    if (aricContribution(records_[id], p, n, relaxed, &w, &v)) {
-      wsum += w;
-      acc += v;
-    }
-  });
-  if (!(wsum > 0)) return false;
-  *E = acc / wsum;
-  return true;
+  return interpolate(AricQuery(p, n, relaxed), E, nullptr);
 }
 
 bool AricCache::covered(const Vec3& p, const Vec3& n) const {
+  // The zone + normal + front tests, without evaluating the models; stops at the first record.
+  const AricQuery q(p, n, lp_);
   bool any = false;
-  index_.forEachContaining(p, [&](uint32_t id) {
-    if (any) return;
-    float w;
-    Spectrum v;
-    // Cheap test: zone + normal + front tests, without evaluating the models.
-    const AricRecord& R = records_[id];
-    const float alpha = std::atan2(length(cross(n, R.n)), dot(n, R.n));
-    if (!(alpha < lp_.alpha_max)) return;
-    (void)w;
-    (void)v;
-    const Vec3 d = p - R.p;
-    const ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
-    if (!z.inside() || std::fabs(dot(d, R.n)) > lp_.max_plane_offset * z.rpp) return;
-    if (dot(d, n + R.n) * 0.5f < -lp_.front_eps * std::max(z.rp, 1e-6f)) return;
-    any = true;
+  zone_index_.forEachContaining(p, [&](uint32_t id) {
+    AricHit hit;
+    any = aricInZone(records_[id], q, &hit);
+    return !any;  // continue while not covered
   });
   return any;
 }
 
 void AricCache::insert(AricRecord&& R) {
   R.id = uint32_t(records_.size());
-  index_.insert(R.id, R.bounds(kIndexScale));
+  const Bounds3 relaxed = R.bounds(kIndexScale);
+  // The zone box lies inside the relaxed one; a record on the relaxed index's overflow list goes
+  // on the zone index's too, so both visit a point's records in the same order.
+  zone_index_.insert(R.id, R.zoneBounds(), !index_.inWorld(relaxed));
+  index_.insert(R.id, relaxed);
   records_.push_back(std::move(R));
 }
 
@@ -354,24 +342,8 @@ FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, c
 
 Image AricCache::render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
                         tbb::task_arena& arena, CacheRenderStats* st, const ProgressCallback& progress) const {
-  AricLookupParams relaxed = lp_;
-  relaxed.zone_scale = kIndexScale;
   auto E = [&](const PrimaryHit& h, Sampler&, uint64_t*, Spectrum* e) { return lookup(h.hit.p, h.n, e); };
-  auto fallback = [&](const PrimaryHit& h, Sampler&, uint64_t*, Spectrum* e) {
-    float wsum = 0;
-    Spectrum acc(0.0f);
-    index_.forEachContaining(h.hit.p, [&](uint32_t id) {
-      float w;
-      Spectrum v;
-      if (aricContribution(records_[id], h.hit.p, h.n, relaxed, &w, &v)) {
-        wsum += w;
-        acc += v;
-      }
-    });
-    if (!(wsum > 0)) return false;
-    *e = acc / wsum;
-    return true;
-  };
+  auto fallback = [&](const PrimaryHit& h, Sampler&, uint64_t*, Spectrum* e) { return lookupRelaxed(h.hit.p, h.n, e); };
   return renderFromIrradiance(scene, tracer, camera, rs, arena, E, fallback, st, progress);
 }
 
@@ -466,6 +438,7 @@ std::unique_ptr<AricCache> AricCache::deserialize(RecordReader& r) {
   const Bounds3 world = r.box();
   if (!isFinite(world.lo) || !isFinite(world.hi) || world.empty()) r.fail("ARIC index bounds not finite");
   c->index_.reset(world);
+  c->zone_index_.reset(world);
   const uint64_t n = r.count(kAricRecordBytes);
   c->records_.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {

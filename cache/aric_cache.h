@@ -79,8 +79,14 @@ class AricCache {
                        const std::string& path) const;
 
   const std::vector<AricRecord>& records() const { return records_; }
-  size_t memoryBytes() const { return records_.capacity() * sizeof(AricRecord) + index_.memoryBytes(); }
+  size_t memoryBytes() const {
+    return records_.capacity() * sizeof(AricRecord) + index_.memoryBytes() + zone_index_.memoryBytes();
+  }
+  // Index over the zones grown x1.5 (what the relaxed second try needs); zoneIndex() over the zones
+  // as stored (AricRecord::zoneBounds), for lookups and coverage tests at zone_scale 1. Both visit
+  // a point's records in the same (id) order, so either gives the same sums.
   const RecordIndex& index() const { return index_; }
+  const RecordIndex& zoneIndex() const { return zone_index_; }
 
   // Snapshot payload (cache/record_codec.h): settings, index world and every record, bit-exact;
   // a restored cache renders the same image as the original (same records, same index built in
@@ -89,10 +95,12 @@ class AricCache {
   static std::unique_ptr<AricCache> deserialize(RecordReader& r);
 
  private:
+  // sum_R w_R E_R(P) / sum_R w_R over the records the index finds at q.p.
+  bool interpolate(const AricQuery& q, Spectrum* E, float* weight_sum) const;
   AricSettings s_;
   AricLookupParams lp_;
   std::vector<AricRecord> records_;
-  RecordIndex index_;
+  RecordIndex index_, zone_index_;
 };
 
 }  // namespace smokevis

@@ -8,7 +8,8 @@ namespace {
 constexpr float kTwoPi = 2.0f * kPi;
 
 inline float wrapAngle(float a) {
-  a = std::fmod(a, kTwoPi);
+  // fmod(a, 2 pi) == a exactly for |a| < 2 pi (atan2's range): skip the call there.
+  if (!(std::fabs(a) < kTwoPi)) a = std::fmod(a, kTwoPi);
   return a < 0 ? a + kTwoPi : a;
 }
 
@@ -28,15 +29,20 @@ inline void boundary(float d1, float d2, float phi, float* rpp, float* tau) {
   *rpp = d1 * d2 * std::sin(kAricBeta) / den;
   *tau = d1 * s1 / den;
 }
-}  // namespace
 
-ZoneLocation locateInZone(const float len[kAricAxes], float x, float y) {
+// locateInZone with |RP| = sqrt(x^2 + y^2) already known.
+inline ZoneLocation locate(const float len[kAricAxes], float x, float y, float rp) {
   ZoneLocation z;
-  z.rp = std::sqrt(x * x + y * y);
+  z.rp = rp;
   sectorOf(std::atan2(y, x), &z.k1, &z.phi);
   z.k2 = (z.k1 + 1) % kAricAxes;
   boundary(len[z.k1], len[z.k2], z.phi, &z.rpp, &z.tau);
   return z;
+}
+}  // namespace
+
+ZoneLocation locateInZone(const float len[kAricAxes], float x, float y) {
+  return locate(len, x, y, std::sqrt(x * x + y * y));
 }
 
 float zoneRadius(const float len[kAricAxes], float theta) {
@@ -59,6 +65,19 @@ Bounds3 AricRecord::bounds(float scale) const {
   return b;
 }
 
+Bounds3 AricRecord::zoneBounds() const {
+  const float r = maxLength();
+  Bounds3 b;
+  b.expand(p);
+  for (int k = 0; k < kAricAxes; ++k) b.expand(p + axis(k) * len[k]);
+  const float m = std::max(std::max(std::fabs(p.x), std::fabs(p.y)), std::fabs(p.z));
+  Vec3 h;
+  for (int i = 0; i < 3; ++i) h[i] = 0.1f * r * std::fabs(n[i]) + 1e-3f * r + 1e-6f * (m + r);
+  b.lo = b.lo - h;
+  b.hi = b.hi + h;
+  return b;
+}
+
 bool AricRecord::isFinite() const {
   if (!smokevis::isFinite(p) || !smokevis::isFinite(n) || !E.isFinite()) return false;
   for (int k = 0; k < kAricAxes; ++k) {
@@ -69,10 +88,12 @@ bool AricRecord::isFinite() const {
 }
 
 namespace {
-// E_Tr + E_Rot for a located point; alpha and the tilt sector given.
-inline Spectrum extrapolate(const AricRecord& R, const ZoneLocation& z, float alpha, const Vec3& n) {
+// E_Tr + E_Rot for a located point, alpha and the tilt sector given: out(b, value of band b),
+// each band clamped >= 0. One pass over the bands, in the order of the formula (E, then the
+// translational term, then the rotational one), so every caller gets the same numbers.
+template <class Out>
+inline void extrapolateBands(const AricRecord& R, const ZoneLocation& z, float alpha, const Vec3& n, Out&& out) {
   const float D = z.rp;
-  Spectrum e = R.E;
   // Translational: (1 - tau) (G1_k1 D + G2_k1 D^2/2) + tau (G1_k2 D + G2_k2 D^2/2), E counted once.
   // Each axis model is evaluated at most at its own (validated) length: between a short and a long
   // axis, |RP| exceeds the short one's length, where its quadratic was never checked ([choice],
@@ -80,12 +101,11 @@ inline Spectrum extrapolate(const AricRecord& R, const ZoneLocation& z, float al
   const float a1 = (1.0f - z.tau), a2 = z.tau;
   const float Da = std::min(D, R.len[z.k1]), Db = std::min(D, R.len[z.k2]);
   const float D1a = Da, D2a = 0.5f * Da * Da, D1b = Db, D2b = 0.5f * Db * Db;
-  const Spectrum& g11 = R.G1[z.k1];
-  const Spectrum& g21 = R.G2[z.k1];
-  const Spectrum& g12 = R.G1[z.k2];
-  const Spectrum& g22 = R.G2[z.k2];
-  for (int b = 0; b < kSpectrumBands; ++b)
-    e.v[b] += a1 * (g11.v[b] * D1a + g21.v[b] * D2a) + a2 * (g12.v[b] * D1b + g22.v[b] * D2b);
+  const float* e0 = R.E.v.data();
+  const float* g11 = R.G1[z.k1].v.data();
+  const float* g21 = R.G2[z.k1].v.data();
+  const float* g12 = R.G1[z.k2].v.data();
+  const float* g22 = R.G2[z.k2].v.data();
   if (alpha > 0) {
     // Tilt direction: n projected on the tangent plane, azimuth psi.
     const float tx = dot(n, R.u), ty = dot(n, R.v);
@@ -95,16 +115,29 @@ inline Spectrum extrapolate(const AricRecord& R, const ZoneLocation& z, float al
       sectorOf(std::atan2(ty, tx), &j1, &psi);
       const int j2 = (j1 + 1) % kAricAxes;
       const float t = psi / kAricBeta;  // 0 at axis j1: weight (1 - t) on j1 (slide's order fixed)
+      const float t1 = 1.0f - t;
       const float A1 = alpha, A2 = 0.5f * alpha * alpha;
-      const Spectrum& r11 = R.Grot1[j1];
-      const Spectrum& r21 = R.Grot2[j1];
-      const Spectrum& r12 = R.Grot1[j2];
-      const Spectrum& r22 = R.Grot2[j2];
-      for (int b = 0; b < kSpectrumBands; ++b)
-        e.v[b] += (1.0f - t) * (r11.v[b] * A1 + r21.v[b] * A2) + t * (r12.v[b] * A1 + r22.v[b] * A2);
+      const float* r11 = R.Grot1[j1].v.data();
+      const float* r21 = R.Grot2[j1].v.data();
+      const float* r12 = R.Grot1[j2].v.data();
+      const float* r22 = R.Grot2[j2].v.data();
+      for (int b = 0; b < kSpectrumBands; ++b) {
+        float e = e0[b] + (a1 * (g11[b] * D1a + g21[b] * D2a) + a2 * (g12[b] * D1b + g22[b] * D2b));
+        e = e + (t1 * (r11[b] * A1 + r21[b] * A2) + t * (r12[b] * A1 + r22[b] * A2));
+        out(b, e > 0 ? e : 0.0f);
+      }
+      return;
     }
   }
-  for (float& x : e.v) x = x > 0 ? x : 0.0f;
+  for (int b = 0; b < kSpectrumBands; ++b) {
+    const float e = e0[b] + (a1 * (g11[b] * D1a + g21[b] * D2a) + a2 * (g12[b] * D1b + g22[b] * D2b));
+    out(b, e > 0 ? e : 0.0f);
+  }
+}
+
+inline Spectrum extrapolate(const AricRecord& R, const ZoneLocation& z, float alpha, const Vec3& n) {
+  Spectrum e;
+  extrapolateBands(R, z, alpha, n, [&](int b, float x) { e.v[b] = x; });
   return e;
 }
 
@@ -112,7 +145,27 @@ inline float normalAngle(const Vec3& a, const Vec3& b) {
   // atan2 form is accurate for small angles (acos is not).
   return std::atan2(length(cross(a, b)), dot(a, b));
 }
+
+// tan^2(alpha_max (1 + 1e-3) + 1e-6): the cheap normal reject's threshold. The margin (>= 1e-6 rad
+// and >= 0.1% of alpha_max) is far above the few-ulp rounding of the exact test's atan2, so the
+// cheap test never rejects what the exact one accepts.
+float tan2Reject(float alpha_max) {
+  const double a = double(alpha_max) * 1.001 + 1e-6;
+  if (!(a < 1.5707963267948966)) return kInfinity;
+  const double t = std::tan(a);
+  return float(t * t);
+}
 }  // namespace
+
+AricQuery::AricQuery(const Vec3& p_, const Vec3& n_, const AricLookupParams& lp_) : p(p_), n(n_), lp(lp_) {
+  // Lookups of one cache share alpha_max: remember the last threshold (per thread).
+  thread_local float last_alpha = -1.0f, last_tan2 = 0.0f;
+  if (lp.alpha_max != last_alpha) {
+    last_tan2 = tan2Reject(lp.alpha_max);
+    last_alpha = lp.alpha_max;
+  }
+  tan2_reject = last_tan2;
+}
 
 Spectrum aricExtrapolate(const AricRecord& R, const Vec3& p, const Vec3& n, ZoneLocation* loc) {
   const Vec3 d = p - R.p;
@@ -121,23 +174,65 @@ Spectrum aricExtrapolate(const AricRecord& R, const Vec3& p, const Vec3& n, Zone
   return extrapolate(R, z, normalAngle(n, R.n), n);
 }
 
-bool aricContribution(const AricRecord& R, const Vec3& p, const Vec3& n, const AricLookupParams& lp,
-                      float* weight, Spectrum* weighted_value) {
-  const float alpha = normalAngle(n, R.n);
-  if (!(alpha < lp.alpha_max)) return false;
-  const Vec3 d = p - R.p;
-  const float h = dot(d, R.n);
-  ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
+bool aricInZone(const AricRecord& R, const AricQuery& q, AricHit* hit) {
+  const AricLookupParams& lp = q.lp;
+  // Cheap rejects first (no trigonometry). Normal cone: c <= 0 means alpha >= 90 deg > alpha_max.
+  const Vec3 nx = cross(q.n, R.n);
+  const float c = dot(q.n, R.n), s2 = dot(nx, nx);
+  if (c < 0 || s2 > c * c * q.tan2_reject) return false;
+  const Vec3 d = q.p - R.p;
+  const float x = dot(d, R.u), y = dot(d, R.v), h = dot(d, R.n);
+  const float rp2 = x * x + y * y;
+  // |RP'| <= max(d_k1, d_k2) (the boundary is a segment between the two axis ends): outside the
+  // disc of radius max d_k (widened by 1e-4 against rounding) is outside the zone and its slab.
+  float lmax = R.len[0];
+  for (int k = 1; k < kAricAxes; ++k) lmax = R.len[k] > lmax ? R.len[k] : lmax;
+  const float bound = lmax * lp.zone_scale * 1.0001f;
+  if (!(rp2 < bound * bound) || std::fabs(h) > lp.max_plane_offset * bound) return false;
+  const float rp = std::sqrt(rp2);
+  // Ward's in-front test (exact: only |RP| needed).
+  if (dot(d, q.n + R.n) * 0.5f < -lp.front_eps * std::max(rp, 1e-6f)) return false;
+  // The exact tests.
+  ZoneLocation z = locate(R.len, x, y, rp);
   z.rpp *= lp.zone_scale;
   if (!z.inside()) return false;
   if (std::fabs(h) > lp.max_plane_offset * z.rpp) return false;
-  if (dot(d, n + R.n) * 0.5f < -lp.front_eps * std::max(z.rp, 1e-6f)) return false;
-  const float wr = z.rp > z.rpp / kAricMaxWeight ? z.rpp / z.rp - 1.0f : kAricMaxWeight;
-  const float w = wr * (1.0f - alpha / lp.alpha_max);
-  if (!(w > 0)) return false;
-  *weight = w;
-  *weighted_value = extrapolate(R, z, alpha, n) * w;
+  // = normalAngle(n, n_R); atan2(+0, c > 0) is +0 exactly (parallel normals: a flat wall).
+  const float alpha = s2 == 0 && c > 0 ? 0.0f : std::atan2(std::sqrt(s2), c);
+  if (!(alpha < lp.alpha_max)) return false;
+  hit->z = z;
+  hit->alpha = alpha;
   return true;
+}
+
+bool aricWeight(const AricRecord& R, const AricQuery& q, AricHit* hit) {
+  if (!aricInZone(R, q, hit)) return false;
+  const ZoneLocation& z = hit->z;
+  const float wr = z.rp > z.rpp / kAricMaxWeight ? z.rpp / z.rp - 1.0f : kAricMaxWeight;
+  const float w = wr * (1.0f - hit->alpha / q.lp.alpha_max);
+  if (!(w > 0)) return false;
+  hit->w = w;
+  return true;
+}
+
+void aricAccumulate(const AricRecord& R, const AricQuery& q, const AricHit& hit, Spectrum* acc) {
+  const float w = hit.w;
+  float* a = acc->v.data();
+  extrapolateBands(R, hit.z, hit.alpha, q.n, [&](int b, float x) { a[b] += x * w; });
+}
+
+bool aricContribution(const AricRecord& R, const AricQuery& q, float* weight, Spectrum* weighted_value) {
+  AricHit hit;
+  if (!aricWeight(R, q, &hit)) return false;
+  *weight = hit.w;
+  const float w = hit.w;
+  extrapolateBands(R, hit.z, hit.alpha, q.n, [&](int b, float x) { weighted_value->v[b] = x * w; });
+  return true;
+}
+
+bool aricContribution(const AricRecord& R, const Vec3& p, const Vec3& n, const AricLookupParams& lp,
+                      float* weight, Spectrum* weighted_value) {
+  return aricContribution(R, AricQuery(p, n, lp), weight, weighted_value);
 }
 
 }  // namespace smokevis

@@ -68,6 +68,10 @@ struct AricRecord {
   // Axis-aligned box around the zone scaled by `scale` (the disc of radius scale * max d_k in the
   // tangent plane, with the out-of-plane slab), for the spatial index.
   Bounds3 bounds(float scale = 1.0f) const;
+  // The tighter box of the zone itself (zone_scale 1): the 8 axis ends and x_R, the plane slab
+  // (|h| <= max_plane_offset |RP'| <= 0.1 max d_k), widened by 1e-3 max d_k + 1e-6 of the
+  // coordinates against rounding.
+  Bounds3 zoneBounds() const;
   // No NaN/Inf anywhere, lengths > 0.
   bool isFinite() const;
   // Memory of one record as stored (bytes).
@@ -85,10 +89,42 @@ struct AricLookupParams {
   float zone_scale = 1.0f;
 };
 
+// A lookup point (p, n) prepared once for all the records it is tested against. The tests below
+// start with cheap conservative rejects that need no trigonometry per record (normal cone from
+// n.n_R and |n x n_R|^2; the zone inside the disc of radius max d_k; the plane slab; the front
+// test), then make the exact tests on what is left: the same decisions and the same values as
+// testing every record exactly, bit for bit (each cheap reject only rejects what an exact test
+// rejects, with a margin far above float rounding).
+struct AricQuery {
+  AricQuery(const Vec3& p_, const Vec3& n_, const AricLookupParams& lp_);
+  Vec3 p, n;
+  AricLookupParams lp;
+  // n.n_R = c > 0 and |n x n_R|^2 > c^2 tan2_reject => alpha > alpha_max (tan^2 of alpha_max
+  // widened by 0.1% + 1e-6 rad; +inf when that reaches pi/2).
+  float tan2_reject;
+};
+
+// What the value model needs of a record that covers the query point.
+struct AricHit {
+  ZoneLocation z;  // zone location, |RP'| scaled by zone_scale
+  float alpha = 0; // angle between n_P and n_R
+  float w = 0;     // weight (aricWeight only)
+};
+
+// The zone tests: P inside the (zone_scale-scaled) zone, within the plane slab, not in front of R,
+// alpha < alpha_max. No weight, no value (the fill's coverage test).
+bool aricInZone(const AricRecord& R, const AricQuery& q, AricHit* hit);
+// The zone tests and w_R(P) > 0 (hit->w). For |RP| -> 0 the weight is capped at kAricMaxWeight
+// (the record then dominates).
+constexpr float kAricMaxWeight = 1e6f;
+bool aricWeight(const AricRecord& R, const AricQuery& q, AricHit* hit);
+// acc += hit.w * (E_Tr + E_Rot)(P), each band clamped >= 0 before weighting: the same numbers as
+// adding aricContribution's weighted_value, without the temporary spectra.
+void aricAccumulate(const AricRecord& R, const AricQuery& q, const AricHit& hit, Spectrum* acc);
+
 // Weight and contribution w_R(P) * (E_Tr + E_Rot) of one record at (p, n). Returns false (and
 // leaves outputs untouched) if P is outside the zone, in front of R, or alpha >= alpha_max.
-// For |RP| -> 0 the weight is capped at kAricMaxWeight (the record then dominates).
-constexpr float kAricMaxWeight = 1e6f;
+bool aricContribution(const AricRecord& R, const AricQuery& q, float* weight, Spectrum* weighted_value);
 bool aricContribution(const AricRecord& R, const Vec3& p, const Vec3& n, const AricLookupParams& lp,
                       float* weight, Spectrum* weighted_value);
 

@@ -16,9 +16,9 @@ void RecordIndex::reset(const Bounds3& world, int leaf_capacity, int max_depth) 
   nodes_.push_back(std::move(root));
 }
 
-void RecordIndex::insert(uint32_t id, const Bounds3& b) {
+void RecordIndex::insert(uint32_t id, const Bounds3& b, bool overflow) {
   ++count_;
-  if (nodes_.empty() || !containsBox(nodes_[0].b, b)) {
+  if (overflow || !inWorld(b)) {
     overflow_.push_back(id);
     overflow_box_.push_back(b);
     return;

@@ -35,6 +35,7 @@ WardCache::WardCache(const Scene& scene, const WardSettings& s) : s_(s) {
   b.lo = b.lo - Vec3{m, m, m};
   b.hi = b.hi + Vec3{m, m, m};
   index_.reset(b);
+  zone_index_.reset(b);
 }
 
 Bounds3 WardCache::boundsOf(const WardRecord& r) const {
@@ -122,38 +123,47 @@ bool WardCache::createRecord(const PathTracer& pt, const Vec3& p, const Vec3& n,
   return R->isFinite();
 }
 
-bool WardCache::contribution(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w,
-                             Spectrum* e) const {
-  const Vec3 d = p - r.p;
-  const float dist = length(d);
+bool WardCache::weight(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w) const {
   const float c = dot(n, r.n);
   if (c <= 0.0f) return false;
+  const Vec3 d = p - r.p;
+  const float dd = dot(d, d);
+  // Cheap reject before the square roots: eps >= |p - x_R| / R >= a (1 + 5e-5) > a.
+  if (dd > (a * r.R) * (a * r.R) * 1.0001f) return false;
+  const float dist = std::sqrt(dd);  // = length(d)
   if (dot(d, n + r.n) * 0.5f < -0.05f * std::max(dist, 1e-6f)) return false;  // record in front of p
   const float eps = dist / r.R + std::sqrt(std::max(0.0f, 1.0f - c));
   if (!(eps < a)) return false;
-  const float wr = eps > 1e-6f ? 1.0f / eps : 1e6f;
-  const Vec3 nx = cross(r.n, n);
-  Spectrum v = r.E;
-  for (int b = 0; b < kSpectrumBands; ++b) {
-    v[b] += dot(nx, spectralDot(r.gr, b)) + dot(d, spectralDot(r.gt, b));
-    v[b] = v[b] > 0 ? v[b] : 0.0f;
-  }
-  *w = wr;
-  *e = v * wr;
+  *w = eps > 1e-6f ? 1.0f / eps : 1e6f;
   return true;
+}
+
+void WardCache::accumulate(const WardRecord& r, const Vec3& p, const Vec3& n, float w, Spectrum* acc) const {
+  // acc += w max(0, E_R + (n_R x n_p) . grad_r + (p - x_R) . grad_t), band by band.
+  const Vec3 d = p - r.p;
+  const Vec3 nx = cross(r.n, n);
+  const float *e = r.E.v.data(), *r0 = r.gr[0].v.data(), *r1 = r.gr[1].v.data(), *r2 = r.gr[2].v.data();
+  const float *t0 = r.gt[0].v.data(), *t1 = r.gt[1].v.data(), *t2 = r.gt[2].v.data();
+  float* out = acc->v.data();
+  for (int b = 0; b < kSpectrumBands; ++b) {
+    float v = e[b] + ((nx.x * r0[b] + nx.y * r1[b] + nx.z * r2[b]) + (d.x * t0[b] + d.y * t1[b] + d.z * t2[b]));
+    v = v > 0 ? v : 0.0f;
+    out[b] += v * w;
+  }
 }
 
 bool WardCache::lookup(const Vec3& p, const Vec3& n, Spectrum* E, float relax) const {
   const float a = s_.a * relax;
   float wsum = 0;
   Spectrum acc(0.0f);
-  index_.forEachContaining(p, [&](uint32_t id) {
+  // Influence a R fits the zone boxes; a relaxed a (up to kRelax a R) needs the grown boxes.
+  const RecordIndex& index = relax <= 1.0f ? zone_index_ : index_;
+  index.forEachContaining(p, [&](uint32_t id) {
+    const WardRecord& r = records_[id];
     float w;
-    Spectrum v;
-    if (contribution(records_[id], p, n, a, &w, &v)) {
-      wsum += w;
-      acc += v;
-    }
+    if (!weight(r, p, n, a, &w)) return;
+    wsum += w;
+    accumulate(r, p, n, w, &acc);
   });
   if (!(wsum > 0)) return false;
   *E = acc / wsum;
@@ -190,8 +200,23 @@ void WardCache::insert(WardRecord&& R) {
   }
   R.id = uint32_t(records_.size());
   boxes_.push_back(boundsOf(R));
-  index_.insert(R.id, boxes_.back());
+  insertIntoIndexes(R, boxes_.back());
   records_.push_back(std::move(R));
+}
+
+void WardCache::insertIntoIndexes(const WardRecord& R, const Bounds3& box) {
+  // The zone box (influence a R; neighbour clamping only shrinks R later, widened against rounding
+  // relative to R and to the coordinates) lies inside the grown one; a record on the grown index's
+  // overflow list goes on the zone index's too, so both visit a point's records in the same (id)
+  // order.
+  const float ar = s_.a * R.R;
+  const float m = std::max(std::max(std::fabs(R.p.x), std::fabs(R.p.y)), std::fabs(R.p.z));
+  const float e = ar * 1.001f + 1e-6f * (m + ar);
+  Bounds3 zb;
+  zb.lo = R.p - Vec3{e, e, e};
+  zb.hi = R.p + Vec3{e, e, e};
+  zone_index_.insert(R.id, zb, !index_.inWorld(box));
+  index_.insert(R.id, box);
 }
 
 // Smallest radius from the camera: the record's *influence* (a R, where Ward's error reaches a) must
@@ -394,6 +419,7 @@ std::unique_ptr<WardCache> WardCache::deserialize(RecordReader& r) {
   const Bounds3 world = r.box();
   if (!isFinite(world.lo) || !isFinite(world.hi) || world.empty()) r.fail("Ward index bounds not finite");
   c->index_.reset(world);
+  c->zone_index_.reset(world);
   const uint64_t n = r.count(kWardRecordBytes);
   c->records_.reserve(n);
   c->boxes_.reserve(n);
@@ -413,7 +439,7 @@ std::unique_ptr<WardCache> WardCache::deserialize(RecordReader& r) {
     if (!R.isFinite() || !isFinite(R.n) || !std::isfinite(R.R0) || !isFinite(b.lo) || !isFinite(b.hi))
       r.fail("Ward record " + std::to_string(i) + " is not finite");
     c->boxes_.push_back(b);
-    c->index_.insert(R.id, b);
+    c->insertIntoIndexes(R, b);
     c->records_.push_back(std::move(R));
   }
   if (!r.atEnd()) r.fail("trailing bytes after the last Ward record");

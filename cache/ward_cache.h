@@ -77,7 +77,8 @@ class WardCache {
 
   const std::vector<WardRecord>& records() const { return records_; }
   size_t memoryBytes() const {
-    return records_.capacity() * (sizeof(WardRecord) + sizeof(Bounds3)) + index_.memoryBytes();
+    return records_.capacity() * (sizeof(WardRecord) + sizeof(Bounds3)) + index_.memoryBytes() +
+           zone_index_.memoryBytes();
   }
 
   // Snapshot payload (cache/record_codec.h): settings, index world, every record with the index box
@@ -87,13 +88,18 @@ class WardCache {
   static std::unique_ptr<WardCache> deserialize(RecordReader& r);
 
  private:
-  bool contribution(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w, Spectrum* e) const;
+  // Ward's weight of r at (p, n) for accuracy a (false where r does not contribute), and
+  // acc += w E_R(p) (clamped >= 0 per band).
+  bool weight(const WardRecord& r, const Vec3& p, const Vec3& n, float a, float* w) const;
+  void accumulate(const WardRecord& r, const Vec3& p, const Vec3& n, float w, Spectrum* acc) const;
+  void insertIntoIndexes(const WardRecord& R, const Bounds3& box);
   Bounds3 boundsOf(const WardRecord& r) const;
   float pixelFloor(const Camera& camera, float dist) const;
   WardSettings s_;
   std::vector<WardRecord> records_;
   std::vector<Bounds3> boxes_;  // index box of each record (as inserted)
-  RecordIndex index_;
+  RecordIndex index_;           // boxes of the relaxed influence kRelax a R (as inserted)
+  RecordIndex zone_index_;      // boxes of the influence a R at insertion, for lookups at relax 1
 };
 
 }  // namespace smokevis

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 using namespace smokevis;
 
@@ -118,4 +119,91 @@ TEST(AricRecordBounds, ContainTheZone) {
   EXPECT_TRUE(R.isFinite());
   R.G1[3][5] = NAN;
   EXPECT_FALSE(R.isFinite());
+}
+
+namespace {
+// The zone tests and weight of aricContribution written plainly (every test exact, in the order of
+// METHOD.md 2.3/2.5), against which the cheap rejects of aricInZone are checked.
+// 0: outside the zone, 1: in the zone with weight <= 0, 2: contributes (weight, value).
+int plainContribution(const AricRecord& R, const Vec3& p, const Vec3& n, const AricLookupParams& lp, float* weight,
+                      Spectrum* value) {
+  const float alpha = std::atan2(length(cross(n, R.n)), dot(n, R.n));
+  if (!(alpha < lp.alpha_max)) return 0;
+  const Vec3 d = p - R.p;
+  ZoneLocation z = locateInZone(R.len, dot(d, R.u), dot(d, R.v));
+  z.rpp *= lp.zone_scale;
+  if (!z.inside()) return 0;
+  if (std::fabs(dot(d, R.n)) > lp.max_plane_offset * z.rpp) return 0;
+  if (dot(d, n + R.n) * 0.5f < -lp.front_eps * std::max(z.rp, 1e-6f)) return 0;
+  const float wr = z.rp > z.rpp / kAricMaxWeight ? z.rpp / z.rp - 1.0f : kAricMaxWeight;
+  const float w = wr * (1.0f - alpha / lp.alpha_max);
+  if (!(w > 0)) return 1;
+  *weight = w;
+  *value = aricExtrapolate(R, p, n) * w;
+  return 2;
+}
+}  // namespace
+
+TEST(AricZone, CheapRejectsGiveTheExactTestsDecisionsBitForBit) {
+  // Points and normals crowded at every boundary the cheap rejects anticipate (zone edge, plane
+  // slab, front test, alpha_max), on records with random frames, lengths and gradients.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> U(0, 1);
+  int agree = 0, accepted = 0;
+  for (int r = 0; r < 200; ++r) {
+    float len[8];
+    for (float& l : len) l = 0.05f + 2.0f * U(rng) * U(rng);
+    AricRecord R = planeRecord(len);
+    R.p = {10 * U(rng) - 5, 10 * U(rng) - 5, 10 * U(rng) - 5};
+    R.n = normalize(Vec3{U(rng) - 0.5f, U(rng) - 0.5f, U(rng) - 0.5f});
+    if (r % 4 == 0) R.n = {0, 0, 1};  // axis-aligned walls: parallel normals, alpha exactly 0
+    const Frame f = Frame::fromZ(R.n);
+    R.u = f.x;
+    R.v = f.y;
+    for (int k = 0; k < 8; ++k) {
+      R.G1[k] = Spectrum(U(rng) - 0.5f);
+      R.G2[k] = Spectrum(U(rng) - 0.5f);
+      R.Grot1[k] = Spectrum(U(rng) - 0.5f);
+      R.Grot2[k] = Spectrum(U(rng) - 0.5f);
+    }
+    AricLookupParams lp;
+    if (r % 3 == 1) lp.zone_scale = 1.5f;
+    const Bounds3 zb = R.zoneBounds(), rb = R.bounds(1.5f);
+    for (int q = 0; q < 200; ++q) {
+      const float th = 2 * kPi * U(rng);
+      const float edge = [&] {  // relative distance to the boundary being probed
+        const float e = std::pow(10.0f, -7.0f + 5.0f * U(rng));
+        return U(rng) < 0.5f ? 1 - e : 1 + e;
+      }();
+      const float rpp = zoneRadius(len, th) * lp.zone_scale;
+      const float rp = (q % 4 == 0 ? U(rng) : edge) * rpp;
+      float h = (U(rng) - 0.5f) * 0.1f * rp;
+      if (q % 4 == 1) h = (U(rng) < 0.5f ? -1 : 1) * lp.max_plane_offset * rpp * edge;
+      const Vec3 p = R.p + (R.u * std::cos(th) + R.v * std::sin(th)) * rp + R.n * h;
+      // Normal at an angle near alpha_max (or 0, or up to 120 deg) from n_R, random azimuth.
+      float al = q % 3 == 0 ? lp.alpha_max * edge : (q % 3 == 1 ? 0.0f : 2.1f * U(rng));
+      const float ps = 2 * kPi * U(rng);
+      const Vec3 n = normalize(R.n * std::cos(al) + (R.u * std::cos(ps) + R.v * std::sin(ps)) * std::sin(al));
+      float w0 = -1, w1 = -1;
+      Spectrum v0(-1.0f), v1(-1.0f);
+      const int plain = plainContribution(R, p, n, lp, &w0, &v0);
+      const bool a = plain == 2;
+      const bool b = aricContribution(R, p, n, lp, &w1, &v1);
+      ASSERT_EQ(a, b) << "record " << r << " query " << q;
+      if (a) {
+        ASSERT_EQ(w0, w1);
+        for (int k = 0; k < kSpectrumBands; ++k) ASSERT_EQ(v0[k], v1[k]);
+        ++accepted;
+        // The index boxes hold every point a record accepts.
+        EXPECT_TRUE(rb.contains(p));
+        if (lp.zone_scale == 1.0f) {
+          EXPECT_TRUE(zb.contains(p));
+        }
+      }
+      AricHit hit;
+      ASSERT_EQ(aricInZone(R, AricQuery(p, n, lp), &hit), plain >= 1);
+      ++agree;
+    }
+  }
+  EXPECT_GT(accepted, agree / 10);
 }
