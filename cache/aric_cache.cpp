@@ -217,103 +217,48 @@ void AricCache::insert(AricRecord&& R) {
 }
 
 namespace {
-struct Candidate {
-  Vec3 p, n;
-  float floor = 0;
-  uint64_t key = 0;
-  bool valid = false;
-};
+// The fill over any candidate source (pixel centres, render samples, sensors).
+template <class Key, class CandFn>
+FillStats aricFill(AricCache& cache, const Scene& scene, const PathTracer& pt, const std::vector<std::vector<Key>>& batches,
+                   CandFn&& candidate, tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress) {
+  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
+  auto covered = [&](const FillCandidate& c) { return cache.covered(c.p, c.n); };
+  auto make = [&](const FillCandidate& c, AricRecord* R) {
+    AricCreateStats s;
+    const bool ok = cache.createRecord(scene, pt, c.p, c.n, c.key, c.floor, R, &s);
+    rays += s.rays + c.rays;
+    nonfinite += s.nonfinite;
+    cut += s.axes_cut;
+    return ok;
+  };
+  auto ins = [&](AricRecord&& R) { cache.insert(std::move(R)); };
+  const FillStats fs = fillAtCandidates<AricRecord>(batches, candidate, covered, make, ins, &rays, &arena, progress);
+  st->rays += rays;
+  st->nonfinite += nonfinite;
+  st->axes_cut += cut;
+  return fs;
+}
 }  // namespace
 
 FillStats AricCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                     tbb::task_arena& arena, AricCreateStats* st, const ProgressCallback& progress) {
   const PathTracer pt(scene, tracer, s_.time);
-  const int W = camera.width;
-  const auto batches = coarseToFineBatches(camera.width, camera.height);
-  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
-  auto candidate = [&](uint32_t pix) {
-    Candidate c;
-    const Ray ray = camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f);
-    const PrimaryHit h = tracePrimary(tracer, ray);
-    if (!h.valid) return c;
-    c.p = h.hit.p;
-    c.n = h.n;
-    c.floor = std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t));
-    c.key = pix;
-    c.valid = true;
-    return c;
+  auto floor = [&](float dist) {
+    return std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, dist)), s_.rmax);
   };
-  auto needs = [&](uint32_t pix) {
-    const Candidate c = candidate(pix);
-    ++rays;
-    return c.valid && !covered(c.p, c.n);
-  };
-  auto make = [&](uint32_t pix, AricRecord* R) {
-    const Candidate c = candidate(pix);
-    AricCreateStats s;
-    const bool ok = createRecord(scene, pt, c.p, c.n, c.key, std::min(c.floor, s_.rmax), R, &s);
-    rays += s.rays + 1;
-    nonfinite += s.nonfinite;
-    cut += s.axes_cut;
-    return ok;
-  };
-  auto still = [&](uint32_t pix) {
-    const Candidate c = candidate(pix);
-    return !covered(c.p, c.n);
-  };
-  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena, progress);
-  st->rays += rays;
-  st->nonfinite += nonfinite;
-  st->axes_cut += cut;
-  return fs;
+  return aricFill(*this, scene, pt, coarseToFineBatches(camera.width, camera.height),
+                  pixelCentreCandidates(tracer, camera, floor), arena, st, progress);
 }
 
 FillStats AricCache::fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                            const RenderSettings& rs, tbb::task_arena& arena, AricCreateStats* st,
                                            const ProgressCallback& progress) {
   const PathTracer pt(scene, tracer, s_.time);
-  const int W = camera.width, spp = std::max(1, rs.spp);
-  const auto batches = renderSampleBatches(camera.width, camera.height, spp);
-  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
-  auto candidate = [&](uint64_t key) {
-    Candidate c;
-    const uint32_t pix = uint32_t(key / uint64_t(spp));
-    Sampler sampler(rs.seed);
-    const Ray ray = cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
-    const PrimaryHit h = tracePrimary(tracer, ray);
-    if (!h.valid) return c;
-    c.p = h.hit.p;
-    c.n = h.n;
-    c.floor = std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, h.hit.t));
-    c.key = (uint64_t(2) << 40) + key;
-    c.valid = true;
-    return c;
+  auto floor = [&](float dist) {
+    return std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, dist)), s_.rmax);
   };
-  auto needs = [&](uint64_t key) {
-    const Candidate c = candidate(key);
-    ++rays;
-    return c.valid && !covered(c.p, c.n);
-  };
-  auto make = [&](uint64_t key, AricRecord* R) {
-    const Candidate c = candidate(key);
-    AricCreateStats s;
-    const bool ok = createRecord(scene, pt, c.p, c.n, c.key, std::min(c.floor, s_.rmax), R, &s);
-    rays += s.rays + 1;
-    nonfinite += s.nonfinite;
-    cut += s.axes_cut;
-    return ok;
-  };
-  auto still = [&](uint64_t key) {
-    const Candidate c = candidate(key);
-    return !covered(c.p, c.n);
-  };
-  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena, progress);
-  st->rays += rays;
-  st->nonfinite += nonfinite;
-  st->axes_cut += cut;
-  return fs;
+  return aricFill(*this, scene, pt, renderSampleBatches(camera.width, camera.height, std::max(1, rs.spp)),
+                  renderSampleCandidates(tracer, camera, rs, floor), arena, st, progress);
 }
 
 FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
@@ -321,23 +266,7 @@ FillStats AricCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, c
   const PathTracer pt(scene, tracer, s_.time);
   std::vector<std::vector<uint32_t>> batches(1);
   for (uint32_t i = 0; i < p.size(); ++i) batches[0].push_back(i);
-  std::atomic<uint64_t> rays{0}, nonfinite{0}, cut{0};
-  auto needs = [&](uint32_t i) { return !covered(p[i], n[i]); };
-  auto make = [&](uint32_t i, AricRecord* R) {
-    AricCreateStats s;
-    const bool ok = createRecord(scene, pt, p[i], n[i], (uint64_t(1) << 40) + i, s_.rmin, R, &s);
-    rays += s.rays;
-    nonfinite += s.nonfinite;
-    cut += s.axes_cut;
-    return ok;
-  };
-  auto still = [&](uint32_t i) { return !covered(p[i], n[i]); };
-  auto ins = [&](AricRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<AricRecord>(batches, needs, make, still, ins, &arena);
-  st->rays += rays;
-  st->nonfinite += nonfinite;
-  st->axes_cut += cut;
-  return fs;
+  return aricFill(*this, scene, pt, batches, pointCandidates(p, n, s_.rmin), arena, st, {});
 }
 
 Image AricCache::render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,

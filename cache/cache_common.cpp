@@ -1,14 +1,11 @@
 #include "cache/cache_common.h"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
-#include <mutex>
-
-#include <tbb/parallel_for.h>
 
 #include "cache/fill_loop.h"
+#include "core/tile_renderer.h"
 
 namespace smokevis {
 
@@ -66,60 +63,28 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
                            const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
                            const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress) {
   const auto t0 = std::chrono::steady_clock::now();
-  const int W = camera.width, H = camera.height;
-  Image img(W, H);
-  constexpr int kTile = 16;
-  const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, ntiles = tx * ty;
   const int spp = std::max(1, settings.spp);
-  std::atomic<uint64_t> rays{0}, misses{0}, nonfinite{0};
-  std::atomic<int> done{0};
-  std::atomic<bool> cancelled{false};
-  std::mutex pm;
-  arena.execute([&] {
-    tbb::parallel_for(0, ntiles, [&](int tile) {
-      if (cancelled.load(std::memory_order_relaxed)) return;
-      const int x0 = (tile % tx) * kTile, y0 = (tile / tx) * kTile;
-      const int x1 = std::min(W, x0 + kTile), y1 = std::min(H, y0 + kTile);
-      Sampler sampler(settings.seed);
-      uint64_t r = 0, m = 0, nf = 0;
-      for (int y = y0; y < y1; ++y)
-        for (int x = x0; x < x1; ++x) {
-          std::array<double, kSpectrumBands> acc{};
-          for (int s = 0; s < spp; ++s) {
-            const Ray ray = cameraSampleRay(camera, sampler, x, y, s, spp);
-            ++r;
-            const PrimaryHit h = tracePrimary(tracer, ray);
-            if (!h.valid) continue;
-            Spectrum L(0.0f);
-            if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
-            Spectrum e;
-            if (!E(h, sampler, &r, &e)) {
-              ++m;
-              if (!fallback(h, sampler, &r, &e)) e = Spectrum(0.0f);
-            }
-            L += scene.materials[h.hit.material].reflectance * e * kInvPi;
-            if (!L.isFinite()) {
-              ++nf;
-              continue;
-            }
-            for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
-          }
-          Spectrum& px = img.at(x, y);
-          for (int b = 0; b < kSpectrumBands; ++b) px[b] = float(acc[b] / spp);
-        }
-      rays += r;
-      misses += m;
-      nonfinite += nf;
-      const int d = ++done;
-      if (progress) {
-        std::lock_guard<std::mutex> lock(pm);
-        if (!progress(double(d) / ntiles)) cancelled = true;
-      }
-    });
-  });
-  st->rays += rays;
-  st->misses += misses;
-  st->nonfinite += nonfinite;
+  TileCounters total;
+  Image img = renderTileLoop(camera, settings, arena, progress, &total,
+                             [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
+                               const Ray ray = cameraSampleRay(camera, sampler, x, y, s, spp);
+                               ++tc.rays;
+                               const PrimaryHit h = tracePrimary(tracer, ray);
+                               if (!h.valid) return false;
+                               Spectrum L(0.0f);
+                               if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
+                               Spectrum e;
+                               if (!E(h, sampler, &tc.rays, &e)) {
+                                 ++tc.misses;
+                                 if (!fallback(h, sampler, &tc.rays, &e)) e = Spectrum(0.0f);
+                               }
+                               L += scene.materials[h.hit.material].reflectance * e * kInvPi;
+                               *out = L;
+                               return true;
+                             });
+  st->rays += total.rays;
+  st->misses += total.misses;
+  st->nonfinite += total.rejected;
   st->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return img;
 }

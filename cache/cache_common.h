@@ -2,6 +2,7 @@
 // Pieces every surface cache shares: scene-scale defaults, the pixel loop that renders from a
 // cache (Lambertian: L = rho/pi E + L_e at the first hit), camera projection and the record
 // overlay (--records-png).
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -10,6 +11,7 @@
 
 #include <tbb/task_arena.h>
 
+#include "cache/fill_loop.h"
 #include "core/camera.h"
 #include "core/film.h"
 #include "core/geometry.h"
@@ -47,6 +49,85 @@ Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s,
 // (ARIC) to 19% (MDIC) of the jittered samples of the Cornell box without a record, which then
 // fell back to relaxed zones or to zero: a 3-7% low bias; docs/method.md).
 std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp);
+
+// A fill candidate: a surface point, the smallest record size there, the record's sample stream
+// key and the rays cast to find it (1 for a camera ray, 0 for a given point).
+struct FillCandidate {
+  Vec3 p, n;
+  float floor = 0;
+  uint64_t key = 0;
+  uint32_t rays = 0;
+  bool valid = false;
+};
+// Candidate generators for fillAtCandidates(); `floor(dist)` is the record floor at camera
+// distance dist. Pixel centres: key = pixel index, stream key = pixel.
+template <class FloorFn>
+auto pixelCentreCandidates(const RayTracer& tracer, const Camera& camera, FloorFn floor) {
+  return [&tracer, &camera, floor](uint32_t pix) {
+    FillCandidate c;
+    c.rays = 1;
+    const int W = camera.width;
+    const PrimaryHit h = tracePrimary(tracer, camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f));
+    if (!h.valid) return c;
+    c.p = h.hit.p;
+    c.n = h.n;
+    c.floor = floor(h.hit.t);
+    c.key = pix;
+    c.valid = true;
+    return c;
+  };
+}
+// The render's own samples (renderSampleBatches keys pixel * spp + s; the rays of cameraSampleRay),
+// stream key (2 << 40) + key.
+template <class FloorFn>
+auto renderSampleCandidates(const RayTracer& tracer, const Camera& camera, const RenderSettings& rs, FloorFn floor) {
+  return [&tracer, &camera, &rs, floor](uint64_t key) {
+    FillCandidate c;
+    c.rays = 1;
+    const int W = camera.width, spp = std::max(1, rs.spp);
+    const uint32_t pix = uint32_t(key / uint64_t(spp));
+    Sampler sampler(rs.seed);
+    const Ray ray = cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
+    const PrimaryHit h = tracePrimary(tracer, ray);
+    if (!h.valid) return c;
+    c.p = h.hit.p;
+    c.n = h.n;
+    c.floor = floor(h.hit.t);
+    c.key = (uint64_t(2) << 40) + key;
+    c.valid = true;
+    return c;
+  };
+}
+// Given points (sensors) in order: key = index, stream key (1 << 40) + index, floor `floor`.
+inline auto pointCandidates(const std::vector<Vec3>& p, const std::vector<Vec3>& n, float floor) {
+  return [&p, &n, floor](uint32_t i) {
+    FillCandidate c;
+    c.p = p[i];
+    c.n = n[i];
+    c.floor = floor;
+    c.key = (uint64_t(1) << 40) + i;
+    c.valid = true;
+    return c;
+  };
+}
+// deterministicFill (cache/fill_loop.h) over such candidates, the same for every surface cache: a
+// candidate is needed where it is valid and `covered(c)` is false, `make(c, &record)` builds the
+// record (and counts its rays, the candidate's own c.rays included), `insert` keeps it, dropped if
+// an earlier record of its batch already covers the candidate. Adds c.rays per candidate checked
+// to *rays.
+template <class Rec, class Key, class CandFn, class CoveredFn, class MakeFn, class InsertFn>
+FillStats fillAtCandidates(const std::vector<std::vector<Key>>& batches, CandFn&& candidate, CoveredFn&& covered,
+                           MakeFn&& make, InsertFn&& insert, std::atomic<uint64_t>* rays, tbb::task_arena* arena,
+                           const std::function<bool(double)>& progress = {}) {
+  auto needs = [&](const Key& k) {
+    const FillCandidate c = candidate(k);
+    *rays += c.rays;
+    return c.valid && !covered(c);
+  };
+  auto mk = [&](const Key& k, Rec* R) { return make(candidate(k), R); };
+  auto still = [&](const Key& k) { return !covered(candidate(k)); };
+  return deterministicFill<Rec>(batches, needs, mk, still, insert, arena, progress);
+}
 
 using IrradianceFn = std::function<bool(const PrimaryHit& h, Sampler& sampler, uint64_t* rays, Spectrum* E)>;
 

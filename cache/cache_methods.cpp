@@ -1,7 +1,6 @@
-#include <chrono>
 #include <sstream>
 
-#include "cache/cache_state.h"
+#include "cache/cache_job.h"
 #include "core/error.h"
 
 namespace smokevis {
@@ -45,10 +44,6 @@ std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {
   return o.str();
 }
 
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, uint64_t seed) {
   const std::string k = keyOf("aric", p, seed);
   if (!st.aric || st.aric_key != k) {
@@ -76,15 +71,8 @@ void validateCacheParams(const CacheParams& p) { validate(p); }
 MethodResult renderCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
                           const Camera& camera, const RenderSettings& settings, const CacheParams& params,
                           CacheState* state, const ProgressCallback& progress) {
-  validate(params);
-  std::shared_ptr<CacheState> local;
-  if (!state) {
-    local = makeCacheState();
-    state = local.get();
-  }
-  std::lock_guard<std::mutex> lock(state->mutex);
-  const auto t0 = std::chrono::steady_clock::now();
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  CacheJob job(params, state, settings);
+  tbb::task_arena& arena = job.arena();
   MethodResult r;
   CacheRenderStats rst;
   uint64_t fill_rays = 0, nonfinite = 0, axes_cut = 0;
@@ -107,12 +95,12 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     a.rejected += b.rejected;
   };
   if (method == "aric") {
-    AricCache& c = aricOf(*state, scene, params, settings.seed);
+    AricCache& c = aricOf(job.state(), scene, params, settings.seed);
     reused = c.records().size();
     AricCreateStats cs;
     fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, quarter(0.0));
     add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &cs, quarter(0.25)));
-    fill_s = since(t0);
+    fill_s = job.seconds();
     fill_rays = cs.rays;
     nonfinite = cs.nonfinite;
     axes_cut = cs.axes_cut;
@@ -122,11 +110,11 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     bytes_per = sizeof(AricRecord);
     mem = c.memoryBytes();
   } else {
-    WardCache& c = wardOf(*state, method, scene, params, settings.seed);
+    WardCache& c = wardOf(job.state(), method, scene, params, settings.seed);
     reused = c.records().size();
     fs = c.fillFromCamera(scene, tracer, camera, arena, &fill_rays, quarter(0.0));
     add(fs, c.fillFromRenderSamples(scene, tracer, camera, settings, arena, &fill_rays, quarter(0.25)));
-    fill_s = since(t0);
+    fill_s = job.seconds();
     r.image = c.render(scene, tracer, camera, settings, arena, &rst, half(0.5));
     if (!params.records_png.empty()) c.writeRecordsPng(r.image, camera, tracer, params.records_png);
     records = c.records().size();
@@ -134,7 +122,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     mem = c.memoryBytes();
   }
   r.stats = {{"method", method},
-             {"wall_seconds", since(t0)},
+             {"wall_seconds", job.seconds()},
              {"fill_seconds", fill_s},
              {"render_seconds", rst.seconds},
              {"rays", fill_rays + rst.rays},
@@ -156,15 +144,8 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
                                            const std::vector<Sensor>& sensors, int samples,
                                            const RenderSettings& settings, const CacheParams& params,
                                            CacheState* state, nlohmann::json* stats) {
-  validate(params);
-  std::shared_ptr<CacheState> local;
-  if (!state) {
-    local = makeCacheState();
-    state = local.get();
-  }
-  std::lock_guard<std::mutex> lock(state->mutex);
-  const auto t0 = std::chrono::steady_clock::now();
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  CacheJob job(params, state, settings);
+  tbb::task_arena& arena = job.arena();
   std::vector<Vec3> P, N;
   for (const Sensor& s : sensors) {
     P.push_back(s.p);
@@ -174,7 +155,7 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
   uint64_t rays = 0, nonfinite = 0;
   size_t records = 0;
   if (method == "aric") {
-    AricCache& c = aricOf(*state, scene, params, settings.seed);
+    AricCache& c = aricOf(job.state(), scene, params, settings.seed);
     AricCreateStats cs;
     c.fillAtPoints(scene, tracer, P, N, arena, &cs);
     rays = cs.rays;
@@ -190,7 +171,7 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
     }
     records = c.records().size();
   } else {
-    WardCache& c = wardOf(*state, method, scene, params, settings.seed);
+    WardCache& c = wardOf(job.state(), method, scene, params, settings.seed);
     c.fillAtPoints(scene, tracer, P, N, arena, &rays);
     const PathTracer pt(scene, tracer);
     const int nd = std::max(1, samples);
@@ -224,7 +205,7 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
     (*stats)["records"] = records;
     (*stats)["rays"] = rays;
     (*stats)["nonfinite_rejected"] = nonfinite;
-    (*stats)["wall_seconds"] = since(t0);
+    (*stats)["wall_seconds"] = job.seconds();
   }
   return out;
 }

@@ -225,76 +225,44 @@ float WardCache::pixelFloor(const Camera& camera, float dist) const {
   return std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, dist) / s_.a), s_.rmax);
 }
 
-FillStats WardCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
-                                    tbb::task_arena& arena, uint64_t* rays_out, const ProgressCallback& progress) {
-  const PathTracer pt(scene, tracer);
-  const int W = camera.width;
-  const auto batches = coarseToFineBatches(camera.width, camera.height);
+namespace {
+// The fill over any candidate source (pixel centres, render samples, sensors).
+template <class Key, class CandFn>
+FillStats wardFill(WardCache& cache, const PathTracer& pt, const std::vector<std::vector<Key>>& batches,
+                   CandFn&& candidate, tbb::task_arena& arena, uint64_t* rays_out, const ProgressCallback& progress) {
   std::atomic<uint64_t> rays{0};
-  auto hitOf = [&](uint32_t pix) {
-    return tracePrimary(tracer, camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f));
-  };
-  auto needs = [&](uint32_t pix) {
-    ++rays;
-    const PrimaryHit h = hitOf(pix);
+  auto covered = [&](const FillCandidate& c) {
     Spectrum e;
-    return h.valid && !lookup(h.hit.p, h.n, &e);
+    return cache.lookup(c.p, c.n, &e);
   };
-  auto make = [&](uint32_t pix, WardRecord* R) {
-    const PrimaryHit h = hitOf(pix);
-    uint64_t r = 1;
-    const float floor = pixelFloor(camera, h.hit.t);
-    const bool ok = createRecord(pt, h.hit.p, h.n, pix, floor, R, &r);
+  auto make = [&](const FillCandidate& c, WardRecord* R) {
+    uint64_t r = c.rays;
+    const bool ok = cache.createRecord(pt, c.p, c.n, c.key, c.floor, R, &r);
     rays += r;
     return ok;
   };
-  auto still = [&](uint32_t pix) {
-    const PrimaryHit h = hitOf(pix);
-    Spectrum e;
-    return !lookup(h.hit.p, h.n, &e);
-  };
-  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, still, ins, &arena, progress);
+  auto ins = [&](WardRecord&& R) { cache.insert(std::move(R)); };
+  const FillStats fs = fillAtCandidates<WardRecord>(batches, candidate, covered, make, ins, &rays, &arena, progress);
   *rays_out += rays;
   return fs;
+}
+}  // namespace
+
+FillStats WardCache::fillFromCamera(const Scene& scene, const RayTracer& tracer, const Camera& camera,
+                                    tbb::task_arena& arena, uint64_t* rays_out, const ProgressCallback& progress) {
+  const PathTracer pt(scene, tracer);
+  auto floor = [&](float dist) { return pixelFloor(camera, dist); };
+  return wardFill(*this, pt, coarseToFineBatches(camera.width, camera.height),
+                  pixelCentreCandidates(tracer, camera, floor), arena, rays_out, progress);
 }
 
 FillStats WardCache::fillFromRenderSamples(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                            const RenderSettings& rs, tbb::task_arena& arena, uint64_t* rays_out,
                                            const ProgressCallback& progress) {
   const PathTracer pt(scene, tracer);
-  const int W = camera.width, spp = std::max(1, rs.spp);
-  const auto batches = renderSampleBatches(camera.width, camera.height, spp);
-  std::atomic<uint64_t> rays{0};
-  auto hitOf = [&](uint64_t key) {
-    const uint32_t pix = uint32_t(key / uint64_t(spp));
-    Sampler sampler(rs.seed);
-    return tracePrimary(tracer,
-                        cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp));
-  };
-  auto needs = [&](uint64_t key) {
-    ++rays;
-    const PrimaryHit h = hitOf(key);
-    Spectrum e;
-    return h.valid && !lookup(h.hit.p, h.n, &e);
-  };
-  auto make = [&](uint64_t key, WardRecord* R) {
-    const PrimaryHit h = hitOf(key);
-    uint64_t r = 1;
-    const float floor = pixelFloor(camera, h.hit.t);
-    const bool ok = createRecord(pt, h.hit.p, h.n, (uint64_t(2) << 40) + key, floor, R, &r);
-    rays += r;
-    return ok;
-  };
-  auto still = [&](uint64_t key) {
-    const PrimaryHit h = hitOf(key);
-    Spectrum e;
-    return !lookup(h.hit.p, h.n, &e);
-  };
-  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, still, ins, &arena, progress);
-  *rays_out += rays;
-  return fs;
+  auto floor = [&](float dist) { return pixelFloor(camera, dist); };
+  return wardFill(*this, pt, renderSampleBatches(camera.width, camera.height, std::max(1, rs.spp)),
+                  renderSampleCandidates(tracer, camera, rs, floor), arena, rays_out, progress);
 }
 
 FillStats WardCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, const std::vector<Vec3>& p,
@@ -302,21 +270,7 @@ FillStats WardCache::fillAtPoints(const Scene& scene, const RayTracer& tracer, c
   const PathTracer pt(scene, tracer);
   std::vector<std::vector<uint32_t>> batches(1);
   for (uint32_t i = 0; i < p.size(); ++i) batches[0].push_back(i);
-  std::atomic<uint64_t> rays{0};
-  auto needs = [&](uint32_t i) {
-    Spectrum e;
-    return !lookup(p[i], n[i], &e);
-  };
-  auto make = [&](uint32_t i, WardRecord* R) {
-    uint64_t r = 0;
-    const bool ok = createRecord(pt, p[i], n[i], (uint64_t(1) << 40) + i, s_.rmin, R, &r);
-    rays += r;
-    return ok;
-  };
-  auto ins = [&](WardRecord&& R) { insert(std::move(R)); };
-  const FillStats fs = deterministicFill<WardRecord>(batches, needs, make, needs, ins, &arena);
-  *rays_out += rays;
-  return fs;
+  return wardFill(*this, pt, batches, pointCandidates(p, n, s_.rmin), arena, rays_out, {});
 }
 
 Image WardCache::render(const Scene& scene, const RayTracer& tracer, const Camera& camera, const RenderSettings& rs,
