@@ -209,7 +209,7 @@ bool aricWeight(const AricRecord& R, const AricQuery& q, AricHit* hit) {
   if (!aricInZone(R, q, hit)) return false;
   const ZoneLocation& z = hit->z;
   const float wr = z.rp > z.rpp / kAricMaxWeight ? z.rpp / z.rp - 1.0f : kAricMaxWeight;
-  const float w = wr * (1.0f - hit->alpha / q.lp.alpha_max);
+  const float w = wr * (1.0f - hit->alpha / q.lp.alpha_max) * R.fade;
   if (!(w > 0)) return false;
   hit->w = w;
   return true;

@@ -19,7 +19,8 @@
 // The slide writes (psi/beta) on the k1 term; that gives the *far* axis the full weight as psi -> 0,
 // so the ordering is reversed here (docs/method.md). E_Rot is the correction part only (E counted
 // once, in E_Tr).
-//   w(P) = (|RP'|/|RP| - 1)(1 - alpha/alpha_max),   E(P) = sum_R w_R E_R(P) / sum_R w_R.
+//   w(P) = (|RP'|/|RP| - 1)(1 - alpha/alpha_max),   E(P) = sum_R w_R E_R(P) / sum_R w_R
+// (times the record's spatio-temporal fade w_f, METHOD.md 4.3, when it has one).
 #include <cstdint>
 
 #include "core/spectrum.h"
@@ -54,6 +55,9 @@ struct AricRecord {
   Spectrum G1[kAricAxes], G2[kAricAxes];        // dE/dDelta, d2E/dDelta2 along each axis (per m, m^2)
   Spectrum Grot1[kAricAxes], Grot2[kAricAxes];  // dE/dalpha, d2E/dalpha2 tilting towards each axis
   float E_stderr_lux = 0;     // standard error of photometric(E) from the record's own samples
+  // Weight factor of the record in lookups: the spatio-temporal fade w_f(t) of the record this one
+  // was formed from (cache/spatiotemporal_aric.h), 1 for plain records; not stored in snapshots.
+  float fade = 1.0f;
   uint32_t id = 0;            // creation order (deterministic)
 
   Vec3 axis(int k) const {

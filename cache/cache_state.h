@@ -12,6 +12,7 @@
 #include "cache/aric_cache.h"
 #include "cache/render_methods.h"
 #include "cache/volume_cache.h"
+#include "cache/spatiotemporal_aric.h"
 #include "cache/ward_cache.h"
 
 namespace smokevis {
@@ -25,6 +26,9 @@ struct CacheState {
   // to the scene and tracer it was built for; its key names them, so another scene rebuilds it.
   std::string volume_key;
   std::unique_ptr<VolumeCache> volume;
+  // The spatio-temporal records of studies on scenes whose smoke has keyframes (cache/spatiotemporal_aric.h).
+  std::string temporal_key;
+  std::unique_ptr<SpatioTemporalAric> temporal;
 };
 
 // The caches' render / sensor entry points (called by render_methods.cpp for aric, mdic, hmdic).
@@ -42,6 +46,11 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
 MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                  const RenderSettings& settings, const CacheParams& params, CacheState* state,
                                  const ProgressCallback& progress);
+// The image from surface records (at the end of each camera ray) and volume records (along it), as
+// `--method aric` renders a scene with media; also the spatio-temporal render (records formed at t).
+Image renderFromRecords(const Scene& scene, const AricCache& surf, const VolumeCache& vol, const Camera& camera,
+                        const RenderSettings& settings, tbb::task_arena& arena, VolumeCacheStats* vst,
+                        uint64_t* surface_misses);
 // Throws InputError for parameters out of range (rho, alpha-max, a, record-samples, rmin/rmax, chi).
 void validateCacheParams(const CacheParams& p);
 VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& settings);

@@ -124,10 +124,19 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
 nlohmann::json cacheStateStats(const CacheState& st) {
   const size_t na = st.aric ? st.aric->records().size() : 0, nm = st.mdic ? st.mdic->records().size() : 0,
                nh = st.hmdic ? st.hmdic->records().size() : 0;
+  const size_t nv = st.volume ? st.volume->records().size() : 0;
+  const size_t nts = st.temporal ? st.temporal->surfaceRecords() : 0, ntv = st.temporal ? st.temporal->volumeRecords() : 0;
   const size_t mem = (st.aric ? st.aric->memoryBytes() : 0) + (st.mdic ? st.mdic->memoryBytes() : 0) +
-                     (st.hmdic ? st.hmdic->memoryBytes() : 0);
-  return {{"records", na + nm + nh},
-          {"records_by_kind", {{"aric.surface", na}, {"mdic.surface", nm}, {"hmdic.surface", nh}}},
+                     (st.hmdic ? st.hmdic->memoryBytes() : 0) + (st.volume ? st.volume->memoryBytes() : 0) +
+                     (st.temporal ? st.temporal->memoryBytes() : 0);
+  return {{"records", na + nm + nh + nv + nts + ntv},
+          {"records_by_kind",
+           {{"aric.surface", na},
+            {"mdic.surface", nm},
+            {"hmdic.surface", nh},
+            {"aric.volume", nv},
+            {"aric.spatiotemporal.surface", nts},
+            {"aric.spatiotemporal.volume", ntv}}},
           {"memory_bytes", mem},
           {"hits", 0},
           {"misses", 0}};

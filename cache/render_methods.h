@@ -6,12 +6,14 @@
 //   mdic, hmdic   Ward-record baselines (METHOD.md §1), cache/ward_*.h
 // A CacheState carries records between calls (the daemon keeps one per scene), so a second render
 // of the same scene reuses what the first created.
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "core/camera.h"
 #include "core/film.h"
 #include "core/geometry.h"
 #include "core/integrator.h"
@@ -58,6 +60,33 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
                                                nlohmann::json* stats = nullptr);
 
 std::vector<std::string> availableMethods();
+
+// --- spatio-temporal studies (issue 8; METHOD.md section 4; cache/spatiotemporal_aric.h) ---------
+// `--method aric` on a study whose smoke has keyframes runs the spatio-temporal cache: a build pass
+// over every instant (chronological), then each frame rendered from the records alive at its time.
+// The CacheState keeps the records between studies; keyframes the daemon appended since extend the
+// open records' lifetimes before the next build (incremental).
+struct StudyInstant {
+  double time = 0;
+  Camera camera;
+};
+// "aric" on a scene with at least one medium that has two or more keyframes.
+bool usesSpatioTemporalCache(const std::string& method, const Scene& scene);
+// Pass 1 over `instants` (built in time order; they are also the observer path of the lifetimes'
+// visibility test). Returns one statistics object per instant, in the order given (records_created,
+// records_reused, ...); *summary gets the cache-level ones (records_extended by new keyframes,
+// whether the cache was started afresh). on_instant(i) is called before instant i is built; false
+// cancels (the records built so far are kept; an empty vector is returned).
+std::vector<nlohmann::json> buildSpatioTemporal(const Scene& scene, const RayTracer& tracer,
+                                                const std::vector<StudyInstant>& instants, const RenderSettings& rs,
+                                                const CacheParams& params, CacheState* state,
+                                                const std::function<bool(size_t)>& on_instant,
+                                                nlohmann::json* summary);
+// Pass 2: the frame at one instant, from the records only (buildSpatioTemporal first, same rs and
+// params; InputError otherwise).
+MethodResult renderSpatioTemporal(const Scene& scene, const RayTracer& tracer, const StudyInstant& instant,
+                                  const RenderSettings& rs, const CacheParams& params, CacheState* state,
+                                  const ProgressCallback& progress = {});
 
 // --- daemon hooks: statistics and snapshots of a CacheState ---------------------------------------
 // The daemon calls these with no render running on `state` (it holds the scene's lock).

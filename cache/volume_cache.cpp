@@ -497,7 +497,7 @@ bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, 
     const VolumeRecord& R = records_[i];
     const VolumeZoneLocation loc = locate(R, R.p + (p - R.p) * 0.5f);
     if (!loc.inside()) continue;
-    const float w = loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f;
+    const float w = (loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f) * R.fade;
     const Vec3 d = p - R.p;
     const float r = length(d);
     const float rb = std::min(r, 0.999f * loc.rpp);

@@ -52,6 +52,29 @@ std::string keyOf(const char* what, const Scene& scene, const RayTracer& tracer,
 
 }  // namespace
 
+// Render: volume records along the ray, surface records at its end.
+Image renderFromRecords(const Scene& scene, const AricCache& surf, const VolumeCache& vol, const Camera& camera,
+                        const RenderSettings& settings, tbb::task_arena& arena, VolumeCacheStats* vst,
+                        uint64_t* surface_misses) {
+  std::atomic<uint64_t> misses{0};
+  const SurfaceTermFn surface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng&, uint64_t*) {
+    Spectrum L(0.0f);
+    if (h.light >= 0) L += areaRadiance(scene.lights[h.light], h.ng, wo);
+    if (h.material >= scene.materials.size()) return L;
+    const Spectrum& rho = scene.materials[h.material].reflectance;
+    if (rho.isBlack()) return L;
+    Spectrum E(0.0f);
+    if (!surf.lookup(h.p, n, &E) && !surf.lookupRelaxed(h.p, n, &E)) {
+      ++misses;
+      return L;
+    }
+    return L + rho * E * kInvPi;
+  };
+  Image image = vol.render(camera, settings, arena, surface, vst);
+  *surface_misses += misses.load();
+  return image;
+}
+
 MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                  const RenderSettings& settings, const CacheParams& params, CacheState* state,
                                  const ProgressCallback& progress) {
@@ -74,10 +97,17 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
     state->aric_key = ak;
   }
   AricCache& surf = *state->aric;
+  const size_t surf_before = surf.records().size();
   AricCreateStats cs;
   ProgressCallback fill_progress;
   if (progress) fill_progress = [&progress](double f) { return progress(0.4 * f); };
-  const FillStats fs = surf.fillFromCamera(scene, tracer, camera, arena, &cs, fill_progress);
+  FillStats fs = surf.fillFromCamera(scene, tracer, camera, arena, &cs, fill_progress);
+  // Then at the render's own (jittered) samples, so that every point the render shades has a
+  // record (as the surface-only path does, cache/cache_methods.cpp).
+  const FillStats fs2 = surf.fillFromRenderSamples(scene, tracer, camera, settings, arena, &cs);
+  fs.computed += fs2.computed;
+  fs.inserted += fs2.inserted;
+  fs.rejected += fs2.rejected;
   const double surface_fill_s = since(t0);
 
   // Volume records.
@@ -94,23 +124,9 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
   const double fill_s = since(t0);
   if (progress && !progress(0.7)) return {};
 
-  // Render: volume records along the ray, surface records at its end.
-  std::atomic<uint64_t> surface_misses{0};
-  const SurfaceTermFn surface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng&, uint64_t*) {
-    Spectrum L(0.0f);
-    if (h.light >= 0) L += areaRadiance(scene.lights[h.light], h.ng, wo);
-    if (h.material >= scene.materials.size()) return L;
-    const Spectrum& rho = scene.materials[h.material].reflectance;
-    if (rho.isBlack()) return L;
-    Spectrum E(0.0f);
-    if (!surf.lookup(h.p, n, &E) && !surf.lookupRelaxed(h.p, n, &E)) {
-      ++surface_misses;
-      return L;
-    }
-    return L + rho * E * kInvPi;
-  };
   MethodResult r;
-  r.image = vol.render(camera, settings, arena, surface, &vst);
+  uint64_t surface_misses = 0;
+  r.image = renderFromRecords(scene, surf, vol, camera, settings, arena, &vst, &surface_misses);
   if (!params.records_png.empty()) surf.writeRecordsPng(r.image, camera, tracer, params.records_png);
   if (progress) progress(1.0);
   r.stats = {{"method", "aric"},
@@ -121,14 +137,16 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
              {"render_seconds", vst.render_seconds},
              {"rays", cs.rays + vst.rays},
              {"records", surf.records().size()},
-             {"records_created", fs.inserted},
+             {"records_created", fs.inserted + (vol.records().size() - vol_before)},
+             {"records_reused", surf_before + vol_before},
+             {"surface_records_created", fs.inserted},
              {"records_discarded", fs.computed - fs.inserted - fs.rejected},
              {"volume_records", vol.records().size()},
              {"volume_records_created", vol.records().size() - vol_before},
              {"bytes_per_record", sizeof(AricRecord)},
              {"bytes_per_volume_record", VolumeRecord::bytes()},
              {"cache_memory_bytes", surf.memoryBytes() + vol.memoryBytes()},
-             {"render_misses", surface_misses.load()},
+             {"render_misses", surface_misses},
              {"volume_render_misses", vst.render_misses},
              {"volume_render_relaxed", vst.render_relaxed},
              {"volume_render_points", vst.render_points},

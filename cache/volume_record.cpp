@@ -171,7 +171,7 @@ Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) { return extrap
 bool volumeContribution(const VolumeRecord& R, const Vec3& P, float* weight, Spectrum* weighted_value) {
   const VolumeZoneLocation loc = locate(R, P);
   if (!loc.inside()) return false;
-  const float w = loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f;
+  const float w = (loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f) * R.fade;
   if (!(w > 0)) return false;
   *weight = w;
   *weighted_value = extrapolateAt(R, loc) * w;

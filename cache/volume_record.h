@@ -84,6 +84,7 @@ struct VolumeRecord {
   Spectrum phi;                    // fluence at x_R (W m^-2 nm^-1)
   Spectrum G1[kVolumeAxes], G2[kVolumeAxes];  // d phi / dD, d2 phi / dD2 along each axis
   float phi_stderr_rel = 0;        // relative standard error of photometric(phi) from its samples
+  float fade = 1.0f;               // weight factor: spatio-temporal fade w_f(t) (1 for plain records; not stored)
   uint32_t id = 0;                 // creation order (deterministic)
 
   float maxLength() const;

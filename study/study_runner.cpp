@@ -152,7 +152,42 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
 
   json frame_stats = json::array();
   json totals = json::object();
-  for (const FrameSpec& f : frames) {
+
+  // `aric` on smoke with keyframes: the spatio-temporal cache (issue 8). Pass 1 builds records over
+  // every instant (also those already done, so that a resumed study renders the same frames); the
+  // loop below is pass 2, each frame from the records alive at its time.
+  const bool temporal = usesSpatioTemporalCache(method, scene);
+  std::shared_ptr<CacheState> own_cache;
+  CacheState* temporal_cache = cache;
+  std::vector<json> build_stats;
+  json temporal_summary;
+  std::vector<StudyInstant> instants;
+  auto frameSettings = [&](const FrameSpec& f) {
+    RenderSettings rs;
+    rs.spp = study.spp;
+    rs.seed = study.seed;
+    rs.threads = opt.threads;
+    rs.time = float(f.time);
+    return rs;
+  };
+  if (temporal) {
+    if (!temporal_cache) {
+      own_cache = makeCacheState();
+      temporal_cache = own_cache.get();
+    }
+    for (const FrameSpec& f : frames) instants.push_back({f.time, f.camera});
+    const auto b0 = clock::now();
+    build_stats = buildSpatioTemporal(
+        scene, tracer, instants, frameSettings(frames.empty() ? FrameSpec{} : frames.front()), study.params,
+        temporal_cache, [&](size_t i) { return report(frames[i].index, 0); }, &temporal_summary);
+    if (build_stats.size() != frames.size()) result.cancelled = true;
+    temporal_summary["build_seconds"] = std::chrono::duration<double>(clock::now() - b0).count();
+    log->info("study {}: spatio-temporal build over {} instants: {} records in {:.2f} s", study.name, frames.size(),
+              temporal_summary.value("records_total", 0), temporal_summary.value("build_seconds", 0.0));
+  }
+
+  for (size_t fi = 0; fi < frames.size() && !result.cancelled; ++fi) {
+    const FrameSpec& f = frames[fi];
     if (auto it = opt.done.find(f.index); it != opt.done.end()) {
       ++prog.frames_done;
       frame_stats.push_back(it->second);
@@ -163,24 +198,27 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
       result.cancelled = true;
       break;
     }
-    RenderSettings rs;
-    rs.spp = study.spp;
-    rs.seed = study.seed;
-    rs.threads = opt.threads;
-    rs.time = float(f.time);
+    const RenderSettings rs = frameSettings(f);
     std::atomic<bool> cancelled{false};
     std::mutex progress_mutex;  // the renderer may call back from several worker threads
     const auto f0 = clock::now();
     std::shared_ptr<CacheState> per_frame;  // aric-perframe: this frame's records only
     if (method == "aric-perframe") per_frame = makeCacheState();
-    MethodResult mr = renderWithMethod(per_frame ? "aric" : method, scene, tracer, f.camera, rs, study.params,
-                                       per_frame ? per_frame.get() : cache,
-                                       [&](double frac) {
-                                         std::lock_guard<std::mutex> lock(progress_mutex);
-                                         if (cancelled || !report(f.index, std::clamp(frac, 0.0, 1.0)))
-                                           cancelled = true;
-                                         return !cancelled;
-                                       });
+    const ProgressCallback frame_progress = [&](double frac) {
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      if (cancelled || !report(f.index, std::clamp(frac, 0.0, 1.0))) cancelled = true;
+      return !cancelled;
+    };
+    MethodResult mr;
+    if (temporal) {
+      mr = renderSpatioTemporal(scene, tracer, instants[fi], rs, study.params, temporal_cache, frame_progress);
+      // This instant's share of the build pass (records created for it, reused, its build time).
+      for (auto it = build_stats[fi].begin(); it != build_stats[fi].end(); ++it)
+        if (it.key() != "time") mr.stats[it.key()] = it.value();
+    } else {
+      mr = renderWithMethod(per_frame ? "aric" : method, scene, tracer, f.camera, rs, study.params,
+                            per_frame ? per_frame.get() : cache, frame_progress);
+    }
     if (cancelled) {  // the partial image is discarded; the frame is rendered again on resume
       result.cancelled = true;
       break;
@@ -258,6 +296,11 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
   for (const auto& fsx : frame_stats) st["frame_seconds"].push_back(fsx.value("seconds", 0.0));
   for (const char* k : {"records_created", "records_reused", "records_extended"})
     st[k] = totals.contains(k) ? totals[k] : json(0);
+  if (temporal) {
+    st["cache"] = "spatio-temporal";
+    st["records_extended"] = temporal_summary.value("records_extended", 0);
+    st["spatiotemporal"] = temporal_summary;
+  }
   st["totals"] = totals;
   if (!visibility.is_null()) st["visibility"] = visibility;
   result.stats = st;

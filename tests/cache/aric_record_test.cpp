@@ -103,6 +103,26 @@ TEST(AricZone, RotationalInterpolationGivesNearerAxisTheWeight) {
   EXPECT_GT(e - 1.0f, 0.95f * alpha);  // the slide's literal (psi/beta) order would give ~0
 }
 
+// The spatio-temporal fade w_f multiplies the record's weight (METHOD.md 4.3), not its value.
+TEST(AricZone, FadeScalesTheWeightOnly) {
+  AricRecord R;
+  R.n = {0, 0, 1};
+  R.u = {1, 0, 0};
+  R.v = {0, 1, 0};
+  for (float& l : R.len) l = 1.0f;
+  R.E = Spectrum(2.0f);
+  AricLookupParams lp;
+  float w1 = 0, w2 = 0;
+  Spectrum v1, v2;
+  ASSERT_TRUE(aricContribution(R, {0.3f, 0.1f, 0}, {0, 0, 1}, lp, &w1, &v1));
+  R.fade = 0.25f;
+  ASSERT_TRUE(aricContribution(R, {0.3f, 0.1f, 0}, {0, 0, 1}, lp, &w2, &v2));
+  EXPECT_NEAR(w2, 0.25f * w1, 1e-6f * w1);
+  EXPECT_NEAR(v2[10] / w2, v1[10] / w1, 1e-5f);
+  R.fade = 0.0f;
+  EXPECT_FALSE(aricContribution(R, {0.3f, 0.1f, 0}, {0, 0, 1}, lp, &w2, &v2)) << "a faded-out record contributes";
+}
+
 TEST(AricRecordBounds, ContainTheZone) {
   const float len[8] = {1, 2, 3, 1, 0.5f, 1, 4, 2};
   AricRecord R = planeRecord(len);

@@ -2,6 +2,10 @@
 // Scenes with media for the volume-cache tests.
 #include <memory>
 
+#include <vector>
+
+#include <openvdb/openvdb.h>
+
 #include "../common/test_scenes.h"
 #include "core/media.h"
 
@@ -45,6 +49,47 @@ inline Scene mediumRoomBlack(int res, float sigma_t = 0.45f, float albedo = 0.5f
   box.expand({0, 0, 0});
   box.expand({4, 2.2f, 4});  // clear air above 2.2 m, where the light is (bounded NEE variance)
   auto m = Medium::homogeneousBox("haze", box, sigma_t);
+  m->setAlbedo(Spectrum(albedo));
+  sc.media.push_back(m);
+  sc.camera.position = {3.6f, 1.5f, 3.6f};
+  sc.camera.look_at = {1.0f, 1.3f, 0.8f};
+  sc.camera.vfov_degrees = 60;
+  sc.camera.width = sc.camera.height = res;
+  return sc;
+}
+
+// mediumRoomBlack's room (grey walls, lamp in clear air above the smoke) with heterogeneous smoke
+// below 2.2 m whose uniform extinction at keyframe time times[k] is sigma[k] (a VDB grid of 0.25 m
+// voxels; core/media.h blends keyframes linearly): smoke that thickens over a fire's time-line.
+inline MediumKeyframe uniformSmokeKeyframe(float sigma, float time) {
+  openvdb::initialize();
+  auto grid = openvdb::FloatGrid::create(0.0f);
+  const double voxel = 0.25;
+  auto xf = openvdb::math::Transform::createLinearTransform(voxel);
+  xf->postTranslate(openvdb::Vec3d(0.5 * voxel));
+  grid->setTransform(xf);
+  grid->setName("extinction");
+  auto acc = grid->getAccessor();
+  for (int k = 0; k < 16; ++k)
+    for (int j = 0; j < 9; ++j)
+      for (int i = 0; i < 16; ++i) acc.setValue(openvdb::Coord(i, j, k), sigma);
+  MediumKeyframe kf;
+  kf.time = time;
+  kf.grid = grid;
+  kf.source = "test smoke t=" + std::to_string(time);
+  return kf;
+}
+inline Scene smokeRoomKeyframed(int res, const std::vector<float>& times, const std::vector<float>& sigma,
+                                float albedo = 0.5f, float rho = 0.5f) {
+  Scene sc;
+  const uint32_t wall = addMaterial(sc, rho, "wall");
+  addClosedBox(sc, {0, 0, 0}, {4, 3, 4}, wall);
+  addPointLight(sc, {3.3f, 2.7f, 3.3f}, 300.0);
+  Bounds3 box;
+  box.expand({0, 0, 0});
+  box.expand({4, 2.2f, 4});
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction, box);
+  for (size_t k = 0; k < times.size(); ++k) m->addKeyframe(uniformSmokeKeyframe(sigma[k], times[k]));
   m->setAlbedo(Spectrum(albedo));
   sc.media.push_back(m);
   sc.camera.position = {3.6f, 1.5f, 3.6f};

@@ -4,6 +4,7 @@
 // recreates exactly the first frame's records and image.
 #include "study/study_runner.h"
 
+#include <cstdio>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "core/error.h"
 #include "core/geometry.h"
 #include "study/study.h"
+#include "tests/cache/volume_test_scenes.h"
 #include "tests/common/test_scenes.h"
 
 namespace smokevis {
@@ -19,12 +21,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-StudyRunResult runTwoFrames(const std::string& method, const Scene& s, const RayTracer& tracer, CacheState* cache) {
+StudyRunResult runTwoFrames(const std::string& method, const Scene& s, const RayTracer& tracer, CacheState* cache,
+                            const std::string& times = "[0, 1]", int res = 12) {
   const fs::path out = fs::temp_directory_path() / ("smokevis_study_runner_test_" + method);
   fs::remove_all(out);
   const Study study = parseStudy(nlohmann::json::parse(R"({
     "format": "smokevis-study/1", "name": "two", "scene": "/nonexistent/scene.json",
-    "times": [0, 1], "resolution": [12, 12], "spp": 1, "seed": 4, "method": ")" + method + R"(",
+    "times": )" + times + R"(, "resolution": [)" + std::to_string(res) + ", " + std::to_string(res) +
+                                                       R"(], "spp": 1, "seed": 4, "method": ")" + method + R"(",
     "accuracy": {"record_samples": 64},
     "outputs": {"exr": false, "luminance": false, "png": true, "stats": false}})"),
                                  "study.json", "");
@@ -63,6 +67,27 @@ TEST(StudyRunner, AricCarriesRecordsAcrossInstantsAndAricPerFrameDoesNot) {
     EXPECT_EQ(stat(p, f, "records_created"), created0) << "frame " << f;
   }
   EXPECT_EQ(cacheStateStats(*unused).at("records").get<int>(), 0) << "aric-perframe filled the study's cache";
+}
+
+// On smoke with keyframes `aric` is the spatio-temporal cache: records built once for the study's
+// instants serve the later ones, where `aric-perframe` recreates them at every frame.
+TEST(StudyRunner, AricOnKeyframedSmokeIsSpatioTemporalAndCreatesFewerRecordsThanPerFrame) {
+  const Scene s = testing::smokeRoomKeyframed(8, {0, 10, 20}, {0.15f, 0.3f, 0.45f});
+  const RayTracer tracer(s);
+  auto cache = makeCacheState();
+  const StudyRunResult a = runTwoFrames("aric", s, tracer, cache.get(), "[0, 3, 6, 9]", 8);
+  ASSERT_EQ(a.frames.size(), 4u);
+  EXPECT_EQ(a.stats.at("cache"), "spatio-temporal");
+  EXPECT_EQ(cacheStateStats(*cache).at("records_by_kind").at("aric.spatiotemporal.surface").get<int>(),
+            a.stats.at("records_created").get<int>() - a.stats.at("totals").at("volume_records_created").get<int>());
+  auto unused = makeCacheState();
+  const StudyRunResult p = runTwoFrames("aric-perframe", s, tracer, unused.get(), "[0, 3, 6, 9]", 8);
+  ASSERT_EQ(p.frames.size(), 4u);
+  const int st_created = a.stats.at("records_created").get<int>(), pf_created = p.stats.at("records_created").get<int>();
+  std::printf("records created over 4 instants: spatio-temporal %d, per-frame %d\n", st_created, pf_created);
+  ASSERT_GT(st_created, 0);
+  EXPECT_LT(2 * st_created, pf_created);
+  for (size_t f = 1; f < 4; ++f) EXPECT_GT(stat(a, f, "records_reused"), stat(a, f, "records_created")) << f;
 }
 
 TEST(StudyRunner, UnknownMethodNamesTheAvailableOnes) {

@@ -1,0 +1,354 @@
+#include "cache/spatiotemporal_aric.h"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "cache/cache_common.h"
+#include "cache/cache_state.h"
+#include "core/error.h"
+#include "core/sampler.h"
+
+namespace smokevis {
+
+namespace {
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Whether p projects inside the camera's image, grown by `margin` (fraction of the half-width).
+bool inFrustum(const Camera& c, const Vec3& p, float margin) {
+  const Frame f = Frame::fromZY(c.look_at - c.position, c.up);
+  const Vec3 d = p - c.position;
+  const float z = dot(d, f.z);
+  if (!(z > 0)) return false;
+  const float t = std::tan(0.5f * c.vfov_degrees * kPi / 180.0f);
+  const float aspect = float(c.width) / float(c.height);
+  const float sx = -dot(d, f.x) / (z * t * aspect), sy = dot(d, f.y) / (z * t);
+  return std::fabs(sx) <= 1.0f + margin && std::fabs(sy) <= 1.0f + margin;
+}
+
+constexpr float kFrustumMargin = 0.25f;  // "potentially" visible: a quarter image beyond the border
+constexpr uint64_t kSurfaceStream = 0x5354415249430000ull, kVolumeStream = 0x5354564f4c000000ull;
+}  // namespace
+
+SpatioTemporalAric::SpatioTemporalAric(const Scene& scene, const RayTracer& tracer, const CacheParams& params,
+                                       const RenderSettings& rs, LifetimeParams lifetime)
+    : scene_(scene), tracer_(tracer), params_(params), rs_(rs), lp_(lifetime) {
+  validateCacheParams(params);
+  as_ = aricSettingsFor(scene, params, rs.seed);
+  vp_ = volumeParamsFor(params, rs);
+  has_media_ = !scene.media.empty();
+  axis_ = sceneAxis(scene);
+}
+
+TimeAxis SpatioTemporalAric::sceneAxis(const Scene& scene) {
+  std::vector<double> t;
+  for (const auto& m : scene.media)
+    for (const auto& k : m->keyframes()) t.push_back(k.time);
+  return TimeAxis(t);
+}
+
+size_t SpatioTemporalAric::memoryBytes() const {
+  return surf_.capacity() * sizeof(TemporalRecord<AricRecord>) + vol_.capacity() * sizeof(TemporalRecord<VolumeRecord>) +
+         path_.capacity() * sizeof(StudyInstant) + surf_meta_.capacity() * sizeof(SurfaceMeta) +
+         vol_key_.capacity() * sizeof(uint64_t);
+}
+
+const Camera* SpatioTemporalAric::cameraAt(double t) const {
+  const StudyInstant* best = nullptr;
+  for (const auto& in : path_)
+    if (!best || std::fabs(in.time - t) < std::fabs(best->time - t)) best = &in;
+  return best ? &best->camera : nullptr;
+}
+
+bool SpatioTemporalAric::surfaceVisible(const AricRecord& r, double t) const {
+  const Camera* c = cameraAt(t);
+  if (!c) return true;  // no observer path known (e.g. a keyframe added to the daemon): keep the lifetime
+  if (!inFrustum(*c, r.p, kFrustumMargin)) return false;
+  if (dot(r.n, c->position - r.p) <= 0) return false;  // seen from behind
+  return tracer_.visible(c->position, spawnOriginTowards(r.p, r.n, c->position));
+}
+
+bool SpatioTemporalAric::volumeVisible(const VolumeRecord& r, double t) const {
+  const Camera* c = cameraAt(t);
+  if (!c) return true;
+  return inFrustum(*c, r.p, kFrustumMargin) && tracer_.visible(c->position, r.p);
+}
+
+AricRecord SpatioTemporalAric::evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t,
+                                           uint64_t* rays) const {
+  AricSettings as = as_;
+  as.time = float(t);
+  const AricCache maker(scene_, as);
+  const PathTracer pt(scene_, tracer_, float(t));
+  AricRecord R;
+  AricCreateStats st;
+  // A non-finite record is returned as it is: the caller rejects it (and counts it).
+  maker.createRecord(scene_, pt, p, n, key, floor, &R, &st);
+  *rays += st.rays;
+  return R;
+}
+
+VolumeRecord SpatioTemporalAric::evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays) const {
+  VolumeCacheParams vp = vp_;
+  vp.time = float(t);
+  const VolumeCache maker(scene_, tracer_, vp);
+  VolumeRecord R;
+  R.p = x;
+  if (!maker.computeRecord(x, key, &R, rays)) R.phi = Spectrum(std::nanf(""));
+  return R;
+}
+
+std::unique_ptr<AricCache> SpatioTemporalAric::surfaceAt(double t, bool fully_valid_only) const {
+  AricSettings as = as_;
+  as.time = float(t);
+  auto c = std::make_unique<AricCache>(scene_, as);
+  for (const auto& r : surf_) {
+    const double f = r.fade(axis_, t);
+    if (!(f > 0) || (fully_valid_only && f < 1.0)) continue;
+    AricRecord R = r.at(t, lp_.extrapolate_fades);
+    R.fade = float(f);
+    c->insert(std::move(R));
+  }
+  return c;
+}
+
+std::unique_ptr<VolumeCache> SpatioTemporalAric::volumeAt(double t, bool fully_valid_only) const {
+  VolumeCacheParams vp = vp_;
+  vp.time = float(t);
+  auto c = std::make_unique<VolumeCache>(scene_, tracer_, vp);
+  for (const auto& r : vol_) {
+    const double f = r.fade(axis_, t);
+    if (!(f > 0) || (fully_valid_only && f < 1.0)) continue;
+    VolumeRecord R = r.at(t, lp_.extrapolate_fades);
+    R.fade = float(f);
+    c->insert(R);
+  }
+  return c;
+}
+
+bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohmann::json* stats) {
+  const TimeAxis now = sceneAxis(scene);
+  const auto& old = axis_.times();
+  const auto& cur = now.times();
+  if (cur.size() < old.size() || !std::equal(old.begin(), old.end(), cur.begin())) return false;
+  uint64_t extended = 0, closed = 0, evaluations = 0, rejected = 0;
+  for (size_t k = old.size(); k < cur.size(); ++k) {
+    axis_.append(cur[k]);
+    // Each open record is extended independently (its evaluations depend on its id and position
+    // only): parallel, deterministic.
+    auto extendAll = [&](auto& records, auto eval, auto visible, auto error) {
+      std::vector<int> gained(records.size(), 0);
+      std::vector<uint64_t> evals(records.size(), 0);
+      std::vector<uint8_t> was_open(records.size(), 0), bad(records.size(), 0);
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, records.size()), [&](const tbb::blocked_range<size_t>& rg) {
+          for (size_t i = rg.begin(); i != rg.end(); ++i) {
+            auto& r = records[i];
+            if (!r.open) continue;
+            was_open[i] = 1;
+            TemporalRecordCost cost;
+            auto trial = r;
+            gained[i] = extendTemporalRecord(
+                axis_, trial, lp_, [&](double t) { return eval(i, t); },
+                [&](const auto& rs, double t) { return visible(rs, t); },
+                [&](const auto& a, const auto& b) { return error(a, b); }, &cost);
+            evals[i] = cost.evaluations;
+            if (gained[i] > 0 && !(trial.r_m.isFinite() && trial.r_e.isFinite())) {
+              r.open = false;  // kept as it was, now closed: it fades out over the new step
+              bad[i] = 1;
+              continue;
+            }
+            r = trial;
+          }
+        });
+      });
+      for (size_t i = 0; i < records.size(); ++i) {
+        evaluations += evals[i];
+        if (bad[i]) ++rejected, ++closed;
+        else if (gained[i] > 0) ++extended;
+        else if (was_open[i] && !records[i].open) ++closed;
+      }
+    };
+    extendAll(
+        surf_,
+        [&](size_t i, double t) {
+          uint64_t rays = 0;
+          const AricRecord& R = surf_[i].r_s;
+          return evalSurface(R.p, R.n, surf_meta_[i].floor, surf_meta_[i].key, t, &rays);
+        },
+        [&](const AricRecord& r, double t) { return surfaceVisible(r, t); },
+        [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); });
+    extendAll(
+        vol_,
+        [&](size_t i, double t) {
+          uint64_t rays = 0;
+          return evalVolume(vol_[i].r_s.p, vol_key_[i], t, &rays);
+        },
+        [&](const VolumeRecord& r, double t) { return volumeVisible(r, t); },
+        [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); });
+  }
+  if (stats) {
+    (*stats)["records_extended"] = stats->value("records_extended", 0) + extended;
+    (*stats)["records_closed"] = stats->value("records_closed", 0) + closed;
+    (*stats)["extension_evaluations"] = stats->value("extension_evaluations", 0) + evaluations;
+    (*stats)["nonfinite_rejected"] = stats->value("nonfinite_rejected", 0) + rejected;
+  }
+  return true;
+}
+
+nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena& arena) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double t = in.time;
+  const int n_s = axis_.segmentOf(t);
+  uint64_t rays = 0, evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
+
+  // Surface: where does the view need a record that no fully valid one provides?
+  std::unique_ptr<AricCache> fill = surfaceAt(t, true);
+  const size_t held_s = fill->records().size();
+  AricCreateStats cs;
+  RenderSettings rs = rs_;
+  rs.time = float(t);
+  fill->fillFromCamera(scene_, tracer_, in.camera, arena, &cs);
+  fill->fillFromRenderSamples(scene_, tracer_, in.camera, rs, arena, &cs);
+  rays += cs.rays;
+  const auto& placed = fill->records();
+  const size_t new_s = placed.size() - held_s;
+  std::vector<TemporalRecord<AricRecord>> made_s(new_s);
+  std::vector<TemporalRecordCost> cost_s(new_s);
+  std::vector<uint64_t> rays_s(new_s, 0);
+  const uint64_t first_s = next_key_;
+  next_key_ += new_s;
+  std::vector<float> floor_s(new_s, 0);
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, new_s), [&](const tbb::blocked_range<size_t>& rg) {
+      for (size_t j = rg.begin(); j != rg.end(); ++j) {
+        const AricRecord& P = placed[held_s + j];
+        const float dist = length(P.p - in.camera.position);
+        const float floor =
+            std::min(std::max(as_.rmin, as_.pixel_floor * pixelFootprint(in.camera, dist)), as_.rmax);
+        floor_s[j] = floor;
+        const uint64_t key = hashCombine(kSurfaceStream, first_s + j);
+        made_s[j] = createTemporalRecord<AricRecord>(
+            axis_, n_s, t, lp_, [&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); },
+            [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
+            [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
+      }
+    });
+  });
+  uint64_t created_s = 0;
+  for (size_t j = 0; j < new_s; ++j) {
+    rays += rays_s[j];
+    evaluations += cost_s[j].evaluations;
+    short_vis += cost_s[j].shortened_visibility;
+    short_photo += cost_s[j].shortened_photometry;
+    auto& r = made_s[j];
+    if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
+      ++rejected;
+      continue;
+    }
+    // Extensions re-evaluate the record with the same streams and floor.
+    r.id = uint32_t(surf_.size());
+    surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
+    surf_.push_back(std::move(r));
+    ++created_s;
+  }
+  fill.reset();
+
+  // Volume: the chi test along the instant's camera rays, over the fully valid volume records.
+  uint64_t held_v = 0, created_v = 0;
+  if (has_media_) {
+    std::unique_ptr<VolumeCache> vfill = volumeAt(t, true);
+    held_v = vfill->records().size();
+    VolumeCacheStats vst;
+    vfill->fill(in.camera, arena, &vst);
+    rays += vst.rays;
+    const auto& vplaced = vfill->records();
+    const size_t new_v = vplaced.size() - held_v;
+    std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
+    std::vector<TemporalRecordCost> cost_v(new_v);
+    std::vector<uint64_t> rays_v(new_v, 0);
+    const uint64_t first_v = next_key_;
+    next_key_ += new_v;
+    arena.execute([&] {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, new_v), [&](const tbb::blocked_range<size_t>& rg) {
+        for (size_t j = rg.begin(); j != rg.end(); ++j) {
+          const Vec3 x = vplaced[held_v + j].p;
+          const uint64_t key = hashCombine(kVolumeStream, first_v + j);
+          made_v[j] = createTemporalRecord<VolumeRecord>(
+              axis_, n_s, t, lp_, [&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); },
+              [&](const VolumeRecord& r, double tt) { return volumeVisible(r, tt); },
+              [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); }, &cost_v[j]);
+        }
+      });
+    });
+    for (size_t j = 0; j < new_v; ++j) {
+      rays += rays_v[j];
+      evaluations += cost_v[j].evaluations;
+      short_vis += cost_v[j].shortened_visibility;
+      short_photo += cost_v[j].shortened_photometry;
+      auto& r = made_v[j];
+      if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
+        ++rejected;
+        continue;
+      }
+      r.id = uint32_t(vol_.size());
+      vol_key_.push_back(hashCombine(kVolumeStream, first_v + j));
+      vol_.push_back(std::move(r));
+      ++created_v;
+    }
+  }
+  return {{"time", t},
+          {"records_created", created_s + created_v},
+          {"records_reused", held_s + held_v},
+          {"surface_records_created", created_s},
+          {"volume_records_created", created_v},
+          {"surface_records_held", held_s},
+          {"volume_records_held", held_v},
+          {"evaluations", evaluations},
+          {"lifetime_steps_cut_visibility", short_vis},
+          {"lifetime_steps_cut_photometry", short_photo},
+          {"build_rays", rays},
+          {"nonfinite_rejected", rejected + cs.nonfinite},
+          {"build_seconds", since(t0)}};
+}
+
+MethodResult SpatioTemporalAric::render(const StudyInstant& in, tbb::task_arena& arena,
+                                        const ProgressCallback& progress) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const double t = in.time;
+  const std::unique_ptr<AricCache> surf = surfaceAt(t, false);
+  const std::unique_ptr<VolumeCache> vol = volumeAt(t, false);
+  if (progress && !progress(0.05)) return {};
+  RenderSettings rs = rs_;
+  rs.time = float(t);
+  VolumeCacheStats vst;
+  uint64_t surface_misses = 0;
+  MethodResult r;
+  r.image = renderFromRecords(scene_, *surf, *vol, in.camera, rs, arena, &vst, &surface_misses);
+  if (!params_.records_png.empty()) surf->writeRecordsPng(r.image, in.camera, tracer_, params_.records_png);
+  if (progress) progress(1.0);
+  r.stats = {{"method", "aric"},
+             {"cache", "spatio-temporal"},
+             {"wall_seconds", since(t0)},
+             {"render_seconds", vst.render_seconds},
+             {"rays", vst.rays},
+             {"records", surf->records().size()},
+             {"volume_records", vol->records().size()},
+             {"records_alive", surf->records().size() + vol->records().size()},
+             {"records_total", surf_.size() + vol_.size()},
+             {"cache_memory_bytes", memoryBytes()},
+             {"render_misses", surface_misses},
+             {"volume_render_misses", vst.render_misses},
+             {"volume_render_relaxed", vst.render_relaxed},
+             {"volume_render_points", vst.render_points},
+             {"nonfinite_rejected", vst.rejected_nonfinite}};
+  return r;
+}
+
+}  // namespace smokevis
