@@ -71,9 +71,11 @@ TEST(DaemonSpatioTemporal, AddedKeyframeExtendsTheHeldRecordsAtTheNextStudy) {
   EXPECT_FALSE(second.at("spatiotemporal").at("fresh_cache").get<bool>()) << second.dump(1);
   EXPECT_EQ(second.at("spatiotemporal").at("keyframes").get<int>(), 3);
   EXPECT_GT(second.at("records_extended").get<int>(), 0) << second.dump(1);
-  // The instant at 60 s was built by the first study: it reuses records and creates none.
+  // The instant at 60 s was built by the first study: it reuses the held records and creates (almost)
+  // none (the volume fill's chi test now sees the records' own values, not the values its first
+  // placement computed: a record or two may differ).
   const auto& f60 = second.at("frames").at(0).at("method_stats");
   EXPECT_GT(f60.at("records_reused").get<int>(), 0);
-  EXPECT_EQ(f60.at("records_created").get<int>(), 0) << f60.dump(1);
+  EXPECT_LE(50 * f60.at("records_created").get<int>(), f60.at("records_reused").get<int>()) << f60.dump(1);
   EXPECT_EQ(d.terminate(), 0);
 }
