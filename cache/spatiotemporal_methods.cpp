@@ -5,6 +5,7 @@
 #include <numeric>
 #include <sstream>
 
+#include "cache/cache_job.h"
 #include "cache/cache_state.h"
 #include "core/error.h"
 
@@ -46,9 +47,8 @@ std::vector<nlohmann::json> buildSpatioTemporal(const Scene& scene, const RayTra
                                                 const std::function<bool(size_t)>& on_instant,
                                                 nlohmann::json* summary) {
   if (!state) throw std::invalid_argument("buildSpatioTemporal: no cache state");
-  validateCacheParams(params);
-  std::lock_guard<std::mutex> lock(state->mutex);
-  tbb::task_arena arena(rs.threads > 0 ? rs.threads : tbb::task_arena::automatic);
+  CacheJob job(params, state, rs);
+  tbb::task_arena& arena = job.arena();
   nlohmann::json sum = nlohmann::json::object();
   const std::string key = temporalKey(scene, tracer, params, rs);
   bool fresh = !state->temporal || state->temporal_key != key;
@@ -79,11 +79,10 @@ MethodResult renderSpatioTemporal(const Scene& scene, const RayTracer& tracer, c
                                   const RenderSettings& rs, const CacheParams& params, CacheState* state,
                                   const ProgressCallback& progress) {
   if (!state) throw std::invalid_argument("renderSpatioTemporal: no cache state");
-  std::lock_guard<std::mutex> lock(state->mutex);
+  CacheJob job(params, state, rs);
   if (!state->temporal || state->temporal_key != temporalKey(scene, tracer, params, rs))
     throw InputError("", "method", "the spatio-temporal cache was not built for these settings (build first)");
-  tbb::task_arena arena(rs.threads > 0 ? rs.threads : tbb::task_arena::automatic);
-  return state->temporal->render(instant, arena, progress);
+  return state->temporal->render(instant, job.arena(), progress);
 }
 
 }  // namespace smokevis

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <sstream>
 
+#include "cache/cache_job.h"
 #include "cache/cache_state.h"
 
 namespace smokevis {
@@ -24,10 +25,6 @@ VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& se
 }
 
 namespace {
-
-double since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Records depend on the time only when some medium has keyframes (the smoke moves).
 bool timeVarying(const Scene& scene) {
@@ -78,15 +75,9 @@ Image renderFromRecords(const Scene& scene, const AricCache& surf, const VolumeC
 MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                                  const RenderSettings& settings, const CacheParams& params, CacheState* state,
                                  const ProgressCallback& progress) {
-  validateCacheParams(params);
-  std::shared_ptr<CacheState> local;
-  if (!state) {
-    local = makeCacheState();
-    state = local.get();
-  }
-  std::lock_guard<std::mutex> lock(state->mutex);
-  const auto t0 = std::chrono::steady_clock::now();
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
+  CacheJob job(params, state, settings);
+  state = &job.state();
+  tbb::task_arena& arena = job.arena();
 
   // Surface records (fill 0..0.4 of the progress).
   const std::string ak = keyOf("aric+media", scene, tracer, params, settings);
@@ -108,7 +99,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
   fs.computed += fs2.computed;
   fs.inserted += fs2.inserted;
   fs.rejected += fs2.rejected;
-  const double surface_fill_s = since(t0);
+  const double surface_fill_s = job.seconds();
 
   // Volume records.
   const std::string vk = keyOf("volume", scene, tracer, params, settings);
@@ -121,7 +112,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
   const size_t vol_before = vol.records().size();
   VolumeCacheStats vst;
   vol.fill(camera, arena, &vst);
-  const double fill_s = since(t0);
+  const double fill_s = job.seconds();
   if (progress && !progress(0.7)) return {};
 
   MethodResult r;
@@ -130,7 +121,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
   if (!params.records_png.empty()) surf.writeRecordsPng(r.image, camera, tracer, params.records_png);
   if (progress) progress(1.0);
   r.stats = {{"method", "aric"},
-             {"wall_seconds", since(t0)},
+             {"wall_seconds", job.seconds()},
              {"fill_seconds", fill_s},
              {"surface_fill_seconds", surface_fill_s},
              {"volume_fill_seconds", vst.fill_seconds},
