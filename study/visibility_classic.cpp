@@ -86,8 +86,24 @@ std::vector<ClassicRow> classicVisibility(const std::vector<Sign>& signs, const 
     r.line_of_sight = sight[rest];
     r.obstructed = !r.in_view_angle || !r.line_of_sight;
     r.classic_visible = !r.obstructed && r.visibility_m >= r.distance_m;
+    r.line_of_sight_checked = bool(los);
+    r.reason = classicReason(r);
   });
   return rows;
+}
+
+std::string classicReason(const ClassicRow& r) {
+  if (r.classic_visible) return "";
+  std::string s;
+  const auto add = [&s](const std::string& what) { s += (s.empty() ? "" : "; ") + what; };
+  if (!r.line_of_sight) add("line of sight blocked by scene geometry");
+  if (!r.in_view_angle) add("outside the sign's viewing angle");
+  if (!(r.visibility_m >= r.distance_m)) {
+    char b[96];
+    std::snprintf(b, sizeof b, "smoke: V = %.3g m < distance %.3g m", r.visibility_m, r.distance_m);
+    add(b);
+  }
+  return s;
 }
 
 std::vector<ClassicPointAset> classicPointAset(const std::vector<ClassicRow>& rows) {
@@ -119,13 +135,13 @@ std::string quoted(const std::string& s) {
 std::string classicRowsCsv(const std::vector<ClassicRow>& rows) {
   std::string s =
       "time_s,route,point,x,y,z,sign,sign_type,distance_m,k_mean,c_factor,visibility_m,in_view_angle,line_of_sight,"
-      "obstructed,classic_visible\n";
+      "obstructed,classic_visible,line_of_sight_checked,reason\n";
   for (const ClassicRow& r : rows) {
     s += num(r.time_s) + "," + quoted(r.route) + "," + std::to_string(r.point) + "," + num(r.position.x) + "," +
          num(r.position.y) + "," + num(r.position.z) + "," + quoted(r.sign) + "," + r.sign_type + "," +
          num(r.distance_m) + "," + num(r.k_mean) + "," + num(r.c_factor) + "," + num(r.visibility_m) + "," +
          (r.in_view_angle ? "1" : "0") + "," + (r.line_of_sight ? "1" : "0") + "," + (r.obstructed ? "1" : "0") +
-         "," + (r.classic_visible ? "1" : "0") + "\n";
+         "," + (r.classic_visible ? "1" : "0") + "," + (r.line_of_sight_checked ? "1" : "0") + "," + quoted(r.reason) + "\n";
   }
   return s;
 }
@@ -148,7 +164,9 @@ nlohmann::json classicRowsJson(const std::vector<ClassicRow>& rows) {
                   {"in_view_angle", r.in_view_angle},
                   {"line_of_sight", r.line_of_sight},
                   {"obstructed", r.obstructed},
-                  {"classic_visible", r.classic_visible}});
+                  {"classic_visible", r.classic_visible},
+                  {"line_of_sight_checked", r.line_of_sight_checked},
+                  {"reason", r.reason}});
   auto& ja = j["aset"]["points"] = nlohmann::json::array();
   for (const ClassicPointAset& a : classicPointAset(rows))
     ja.push_back({{"route", a.route},

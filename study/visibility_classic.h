@@ -105,12 +105,24 @@ struct ClassicRow {
   double c_factor = 0;    // C
   double visibility_m = 0;  // min(C/K̄, V_max)
   bool in_view_angle = true;
-  bool line_of_sight = true;  // not obstructed by geometry
+  bool line_of_sight = true;  // not obstructed by geometry (true when not checked)
   bool obstructed = false;    // !in_view_angle || !line_of_sight
   bool classic_visible = false;  // !obstructed && V >= distance
+  // false if no line-of-sight test was given (no scene geometry): line_of_sight is then true by
+  // assumption and a sign behind a wall counts as visible when the smoke is thin.
+  bool line_of_sight_checked = true;
+  // Why the sign is not visible, "" if it is (classicReason).
+  std::string reason;
 };
 
-// One row per (time, route point, sign), ordered by time, then route, point, sign. Rows are
+// Why a row is not visible, every cause that applies, joined by "; ":
+//   "line of sight blocked by scene geometry", "outside the sign's viewing angle",
+//   "smoke: V = 4.1 m < distance 6.3 m"; "" if classic_visible.
+std::string classicReason(const ClassicRow& r);
+
+// One row per (time, route point, sign), ordered by time, then route, point, sign. `los` is the
+// obstruction test (lineOfSight(tracer) with a scene); null = not checked (rows say so:
+// line_of_sight_checked = false). Rows are
 // computed in parallel (TBB) but each is independent, so results do not depend on the thread count.
 std::vector<ClassicRow> classicVisibility(const std::vector<Sign>& signs, const std::vector<Route>& routes,
                                           const std::vector<double>& times, const ExtinctionFn& K,

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/scene_loader.h"
 
 using namespace smokevis;
 
@@ -70,6 +71,8 @@ TEST(VisibilityClassic, VisibleIffVisibilityExceedsDistance) {
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_TRUE(rows[0].classic_visible);
   EXPECT_FALSE(rows[1].classic_visible);
+  EXPECT_EQ(rows[0].reason, "");
+  EXPECT_EQ(rows[1].reason, "smoke: V = 6 m < distance 6.1 m");
 }
 
 // A linear field along the line of sight: the midpoint rule gives the exact mean.
@@ -104,6 +107,43 @@ TEST(VisibilityClassic, ObstructionHidesSign) {
   }
   EXPECT_FALSE(rows[0].classic_visible);
   EXPECT_TRUE(rows[4].classic_visible);
+  EXPECT_EQ(rows[0].reason, "line of sight blocked by scene geometry");
+  EXPECT_TRUE(rows[0].line_of_sight_checked);
+}
+
+// The same partition as scene geometry, through lineOfSight (the test the visibility study and
+// `visibility-classic --scene` use), with the sign hung on an end wall at x = 10: the partition
+// blocks exactly the sight lines crossing it, the wall the sign hangs on blocks none. Without a
+// test nothing is blocked and the rows say it was not checked.
+TEST(VisibilityClassic, SceneGeometryBlocksLineOfSight) {
+  const Scene scene = loadSceneFromString(R"({
+    "format": "smokevis-scene/1",
+    "materials": {"wall": {"reflectance": {"constant": 0.5}}},
+    "objects": [
+      {"type": "quad", "name": "partition", "material": "wall",
+       "vertices": [[5, -1, 0], [5, 0.9, 0], [5, 0.9, 2.5], [5, -1, 2.5]]},
+      {"type": "quad", "name": "end_wall", "material": "wall",
+       "vertices": [[10, -1, 0], [10, 3, 0], [10, 3, 2.5], [10, -1, 2.5]]}]})",
+                                          ".", "wall.json");
+  const RayTracer tracer(scene);
+  const std::vector<Sign> signs = {makeSign("exit", SignType::Emitting, {10, 1, 2}, {-1, 0, 0})};
+  const std::vector<Route> routes = {makeRoute("r", {{2, 0.2f, 1.8f}, {2, 1.8f, 1.8f}}, 0.4f)};
+  const auto rows = classicVisibility(signs, routes, {0.0}, uniform(0.0f), lineOfSight(tracer));
+  ASSERT_EQ(rows.size(), 5u);
+  for (const ClassicRow& r : rows) {
+    const float ycross = r.position.y + (1.0f - r.position.y) * 3.0f / 8.0f;  // at x = 5
+    EXPECT_TRUE(r.line_of_sight_checked);
+    EXPECT_EQ(r.line_of_sight, ycross > 0.9f) << r.position.y;
+    EXPECT_EQ(r.obstructed, !r.line_of_sight);
+    EXPECT_EQ(r.classic_visible, r.line_of_sight);
+    EXPECT_EQ(r.reason, r.line_of_sight ? "" : "line of sight blocked by scene geometry") << r.position.y;
+  }
+  EXPECT_FALSE(rows[0].classic_visible);  // y = 0.2: crosses x = 5 at y = 0.5
+  EXPECT_TRUE(rows[4].classic_visible);   // y = 1.8: at y = 1.5
+  for (const ClassicRow& r : classicVisibility(signs, routes, {0.0}, uniform(0.0f))) {
+    EXPECT_FALSE(r.line_of_sight_checked);
+    EXPECT_TRUE(r.classic_visible);
+  }
 }
 
 // Viewing angle: a sign is seen only from in front, within its half-angle; omni signs from anywhere.
@@ -211,10 +251,15 @@ TEST(VisibilityClassic, CsvAndJson) {
   const std::string csv = classicRowsCsv(rows);
   EXPECT_EQ(csv.substr(0, csv.find('\n')),
             "time_s,route,point,x,y,z,sign,sign_type,distance_m,k_mean,c_factor,visibility_m,in_view_angle,"
-            "line_of_sight,obstructed,classic_visible");
-  EXPECT_NE(csv.find("\n10,r,0,2,0,0,exit,emitting,2,10,8,0.8,1,1,0,0\n"), std::string::npos) << csv;
+            "line_of_sight,obstructed,classic_visible,line_of_sight_checked,reason");
+  EXPECT_NE(csv.find("\n0,r,0,2,0,0,exit,emitting,2,0,8,30,1,1,0,1,0,\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\n10,r,0,2,0,0,exit,emitting,2,10,8,0.8,1,1,0,0,0,smoke: V = 0.8 m < distance 2 m\n"),
+            std::string::npos)
+      << csv;
   const auto j = classicRowsJson(rows);
   EXPECT_EQ(j["rows"].size(), 2u);
+  EXPECT_EQ(j["rows"][1]["reason"], "smoke: V = 0.8 m < distance 2 m");
+  EXPECT_EQ(j["rows"][1]["line_of_sight_checked"], false);
   EXPECT_EQ(j["aset"]["points"][0]["aset_s"], 10.0);
   EXPECT_EQ(j["aset"]["routes"][0]["aset_s"], 10.0);
 }
