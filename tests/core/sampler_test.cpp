@@ -72,3 +72,42 @@ TEST(Sampler, DeterministicPerStreamAndDecorrelatedAcrossStreams) {
   EXPECT_NEAR(m1 / N, 0.5, 0.01);
   EXPECT_NEAR(m01 / N, 0.0, 0.005);
 }
+
+TEST(Sampler, FastPathIsBitForBitItsDefinition) {
+  // get1D/get2D skip the bit reversals that cancel and look sobolDim1 up by bytes; the numbers must
+  // be exactly those of the definition in sampler.h: h = hash(seed, stream, dimension),
+  // i = owenScramble(index, h), u = owenScramble(sobolDim_k(i), h * c_k + k + 1).
+  auto naiveReverse = [](uint32_t x) {
+    uint32_t r = 0;
+    for (int k = 0; k < 32; ++k) r |= ((x >> k) & 1u) << (31 - k);
+    return r;
+  };
+  uint64_t state = 12345;
+  for (int n = 0; n < 200000; ++n) {
+    state = mixBits(state + 1);
+    const uint32_t r = uint32_t(state);
+    ASSERT_EQ(reverseBits32(r), naiveReverse(r)) << r;
+    ASSERT_EQ(detail::sobolDim1Reversed(r), reverseBits32(sobolDim1(reverseBits32(r)))) << r;
+  }
+  for (uint64_t seed : {uint64_t{0}, uint64_t{7}, uint64_t{0xdeadbeefcafe}}) {
+    Sampler s(seed);
+    for (uint64_t stream : {uint64_t{0}, uint64_t{3}, Sampler::pixelStream(17, 91), uint64_t{0xffffffffffff}}) {
+      for (uint32_t index : {0u, 1u, 2u, 31u, 1000u, 65535u, 0x7fffffffu, 0xffffffffu}) {
+        for (uint32_t dim = 0; dim < 40; ++dim) {
+          const uint32_t h = uint32_t(hashCombine(hashCombine(seed, stream), dim));
+          const uint32_t i = owenScramble(index, h);
+          const float x = bitsToUnitFloat(owenScramble(sobolDim0(i), h * 0x9e3779b9u + 1u));
+          const float y = bitsToUnitFloat(owenScramble(sobolDim1(i), h * 0x85ebca6bu + 2u));
+          s.startStream(stream, index, dim);
+          ASSERT_EQ(s.get1D(), x);
+          ASSERT_EQ(s.dimension(), dim + 1);
+          s.setDimension(dim);
+          const Vec2 u = s.get2D();
+          ASSERT_EQ(u.x, x);
+          ASSERT_EQ(u.y, y);
+          ASSERT_EQ(s.dimension(), dim + 2);
+        }
+      }
+    }
+  }
+}
