@@ -70,6 +70,14 @@ RayTracer::RayTracer(const Scene& scene) : scene_(scene) {
     rtcReleaseDevice(dev);
     throw std::runtime_error("Embree: scene build failed (error " + std::to_string(int(err)) + ")");
   }
+  unit_normals_.resize(m.triangles.size());
+  for (size_t i = 0; i < m.triangles.size(); ++i) {
+    const Triangle& t = m.triangles[i];
+    const Vec3& p0 = m.positions[t.v[0]];
+    const Vec3 n = cross(m.positions[t.v[1]] - p0, m.positions[t.v[2]] - p0);
+    const float len = length(n);
+    unit_normals_[i] = len > 0 ? n / len : Vec3{0, 0, 1};
+  }
   const Bounds3 b = scene.bounds();
   if (!b.empty()) {
     center_ = b.center();
@@ -108,9 +116,7 @@ bool RayTracer::intersect(const Ray& ray, SurfaceHit* hit) const {
   const float u = rh.hit.u, v = rh.hit.v, w = 1.0f - u - v;
   hit->t = rh.ray.tfar;
   hit->p = p0 * w + p1 * u + p2 * v;
-  const Vec3 n = cross(p1 - p0, p2 - p0);
-  const float len = length(n);
-  hit->ng = len > 0 ? n / len : Vec3{0, 0, 1};
+  hit->ng = unit_normals_[tri];
   hit->tri = tri;
   hit->material = m.material[tri];
   hit->light = m.light[tri];

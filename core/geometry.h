@@ -76,6 +76,7 @@ class RayTracer {
   void* rtc_scene_ = nullptr;  // RTCScene
   Vec3 center_;
   float radius_ = 0;
+  std::vector<Vec3> unit_normals_;  // per triangle, SurfaceHit::ng (computed once, not per hit)
   mutable std::vector<RecordedRay>* recorder_ = nullptr;
 };
 

@@ -23,15 +23,12 @@ constexpr float kMaxSurvival = 0.99f;
 Vec3 sampleCosineHemisphere(Vec2 u) {
   // Concentric mapping of [0,1)^2 to the unit disk (Shirley & Chiu 1997), lifted to the hemisphere.
   const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
-  float r, phi;
   if (a == 0.0f && b == 0.0f) return {0, 0, 1};
-  if (std::fabs(a) > std::fabs(b)) {
-    r = a;
-    phi = (kPi / 4.0f) * (b / a);
-  } else {
-    r = b;
-    phi = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
-  }
+  // Both wedges computed and one selected (no data-dependent branch, which mispredicted half the
+  // time); the unused quotient may be +-inf and is discarded.
+  const bool wedge_a = std::fabs(a) > std::fabs(b);
+  const float phi_a = (kPi / 4.0f) * (b / a), phi_b = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
+  const float r = wedge_a ? a : b, phi = wedge_a ? phi_a : phi_b;
   const float x = r * std::cos(phi), y = r * std::sin(phi);
   return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
 }
@@ -41,23 +38,31 @@ PathTracer::PathTracer(const Scene& scene, const RayTracer& tracer, float time)
   if (!scene.media.empty()) vol_ = std::make_shared<const VolPathTracer>(scene, tracer, time);
 }
 
-Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const {
+bool PathTracer::sampleDirectScaled(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays,
+                                    ScaledLightSample* ls, uint64_t* sample_key) const {
   const float u_select = sampler.get1D();
   const Vec2 u = sampler.get2D();
-  LightSample ls;
-  if (!lights_.sample(p, n, u_select, u, &ls)) return Spectrum(0.0f);
+  if (!lights_.sampleScaled(p, n, u_select, u, ls)) return false;
   const Vec3 o = offsetRayOrigin(p, n);
   ++*rays;
-  const bool vis = ls.infinite ? !tracer_.occluded(Ray{o, ls.wi, kInfinity}) : tracer_.visible(o, ls.target);
-  if (!vis) return Spectrum(0.0f);
-  Spectrum E = ls.E;
+  if (ls->infinite ? tracer_.occluded(Ray{o, ls->wi, kInfinity}) : !tracer_.visible(o, ls->target)) return false;
+  if (sample_key)
+    *sample_key = mixBits((uint64_t(u_select * 16777216.0f) << 40) ^ (uint64_t(u.x * 16777216.0f) << 20) ^
+                          uint64_t(u.y * 16777216.0f));
+  return true;
+}
+
+Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const {
+  ScaledLightSample ls;
+  uint64_t key = 0;
+  if (!sampleDirectScaled(p, n, sampler, rays, &ls, vol_ ? &key : nullptr)) return Spectrum(0.0f);
+  Spectrum E = *ls.spectrum * ls.scale;
   if (vol_) {  // smoke: unbiased transmittance (tracking stream keyed by this sample's numbers)
+    const Vec3 o = offsetRayOrigin(p, n);
     const Vec3 end = ls.infinite ? o + ls.wi * (2.0f * length(scene_.bounds().diagonal()) +
                                                 distance(o, scene_.bounds().center()) + 1.0f)
                                  : ls.target;
-    TrackingRng rng(mixBits((uint64_t(u_select * 16777216.0f) << 40) ^ (uint64_t(u.x * 16777216.0f) << 20) ^
-                            uint64_t(u.y * 16777216.0f)),
-                    0x7472ull);
+    TrackingRng rng(key, 0x7472ull);
     E *= transmittance(scene_.media, o, end, time_, rng);
   }
   if (mis && !ls.delta) return E * powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
@@ -90,13 +95,19 @@ Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays,
     }
     const Vec3 wo = -ray.d;
 
+    // The per-band products below are written out in one loop each, in the order of the Spectrum
+    // expressions they replace (L += beta * Le * w, L += beta * rho * E * w * kInvPi with
+    // E = spectrum * scale): the same numbers, without 41-band temporaries.
+
     // Emission reached by the BSDF sample (MIS-weighted against the NEE done at the previous vertex).
     if (hit.light >= 0 && count_emission) {
-      const Spectrum Le = areaRadiance(scene_.lights[hit.light], hit.ng, wo);
-      if (!Le.isBlack()) {
+      const Light& light = scene_.lights[hit.light];
+      const float c = dot(hit.ng, wo);  // areaRadiance(light, hit.ng, wo): front side, or both
+      const Spectrum& Le = light.spectrum;
+      if ((c > 0.0f || (light.two_sided && c < 0.0f)) && !Le.isBlack()) {
         float w = 1.0f;
         if (prev_pdf > 0) w = powerHeuristic(prev_pdf, lights_.pdfSolidAngle(hit.tri, hit.t, std::fabs(dot(hit.ng, wo))));
-        L += beta * Le * w;
+        for (int b = 0; b < kSpectrumBands; ++b) L[b] += (beta[b] * Le[b]) * w;
       }
     }
     count_emission = true;
@@ -106,8 +117,16 @@ Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays,
     if (rho.isBlack()) break;
     const Vec3 n = dot(hit.ng, wo) >= 0.0f ? hit.ng : -hit.ng;  // two-sided Lambertian
 
-    // Next-event estimation: f * E_s with f = rho / pi.
-    L += beta * rho * estimateDirect(hit.p, n, sampler, rays, true) * kInvPi;
+    // Next-event estimation: f * E_s with f = rho / pi (nothing to add when the sample failed or
+    // is occluded: L + 0 = L).
+    {
+      ScaledLightSample ls;
+      if (sampleDirectScaled(hit.p, n, sampler, rays, &ls)) {
+        const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
+        const Spectrum& S = *ls.spectrum;
+        for (int b = 0; b < kSpectrumBands; ++b) L[b] += ((beta[b] * rho[b]) * ((S[b] * ls.scale) * w)) * kInvPi;
+      }
+    }
 
     // Cosine-weighted continuation: f cos / pdf = rho.
     const Vec3 wl = sampleCosineHemisphere(sampler.get2D());

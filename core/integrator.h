@@ -104,6 +104,11 @@ class PathTracer {
  private:
   // One NEE sample at p (n facing the receiving side): E_s * V * (MIS weight if `mis`).
   Spectrum estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const;
+  // The light sample and shadow ray of estimateDirect, without media or MIS: true when the sample
+  // is unoccluded, E_s = *ls->spectrum * ls->scale (Li folds that into its own per-band loop).
+  // *sample_key (if asked for) keys estimateDirect's transmittance stream by the sample's numbers.
+  bool sampleDirectScaled(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, ScaledLightSample* ls,
+                          uint64_t* sample_key = nullptr) const;
   const Scene& scene_;
   const RayTracer& tracer_;
   LightSampler lights_;

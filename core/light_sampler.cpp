@@ -61,7 +61,7 @@ LightSampler::LightSampler(const Scene& scene) : scene_(scene) {
   for (size_t l = 0; l < scene.lights.size(); ++l) {
     const Light& lt = scene.lights[l];
     if (lt.kind == LightKind::Area) continue;
-    prims_.push_back({int32_t(l), 0});
+    prims_.push_back({int32_t(l), 0, Vec3{}});
     w.push_back(luminousFlux(lt, m, scene_radius));
   }
   // Area lights: every triangle tagged with the light (mesh.light is the source of truth).
@@ -73,7 +73,7 @@ LightSampler::LightSampler(const Scene& scene) : scene_(scene) {
     if (!(s > 0)) s = kLuminousEfficacy * radiometric(lt.spectrum);
     const double a = m.area(t);
     if (!(a > 0) || !(s > 0)) continue;
-    prims_.push_back({l, t});
+    prims_.push_back({l, t, normalize(m.geometricNormal(t))});
     w.push_back(s * kPi * a * (lt.two_sided ? 2.0 : 1.0));
   }
   table_ = AliasTable(w);
@@ -93,6 +93,20 @@ double LightSampler::lightPmf(int32_t l) const {
 }
 
 bool LightSampler::sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, LightSample* ls) const {
+  ScaledLightSample s;
+  if (!sampleScaled(p, n, u_select, u, &s)) return false;
+  ls->E = *s.spectrum * s.scale;
+  ls->wi = s.wi;
+  ls->distance = s.distance;
+  ls->target = s.target;
+  ls->pdf = s.pdf;
+  ls->light = s.light;
+  ls->delta = s.delta;
+  ls->infinite = s.infinite;
+  return true;
+}
+
+bool LightSampler::sampleScaled(const Vec3& p, const Vec3& n, float u_select, Vec2 u, ScaledLightSample* ls) const {
   if (table_.empty()) return false;
   float pmf = 0;
   const Primitive& pr = prims_[table_.sample(u_select, &pmf)];
@@ -112,7 +126,8 @@ bool LightSampler::sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, 
       if (!(cosp > 0)) return false;
       const double cd = candelaToward(lt, -wi);
       if (!(cd > 0)) return false;
-      ls->E = lt.spectrum * float(cd * cosp / (double(d2) * pmf));
+      ls->spectrum = &lt.spectrum;
+      ls->scale = float(cd * cosp / (double(d2) * pmf));
       ls->wi = wi;
       ls->distance = dist;
       ls->target = lt.position;
@@ -125,7 +140,8 @@ bool LightSampler::sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, 
       const Vec3 wi = -normalize(lt.direction);
       const float cosp = surface ? dot(n, wi) : 1.0f;
       if (!(cosp > 0)) return false;
-      ls->E = lt.spectrum * (cosp / pmf);
+      ls->spectrum = &lt.spectrum;
+      ls->scale = cosp / pmf;
       ls->wi = wi;
       ls->distance = kInfinity;
       ls->target = p + wi * (2.0f * scene_radius_ + length(p - scene_center_) + 1.0f);
@@ -138,7 +154,7 @@ bool LightSampler::sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, 
       const TriangleMesh& m = scene_.mesh;
       const Triangle& t = m.triangles[pr.tri];
       const Vec3 q = sampleTriangleUniform(m.positions[t.v[0]], m.positions[t.v[1]], m.positions[t.v[2]], u);
-      const Vec3 ng = normalize(m.geometricNormal(pr.tri));
+      const Vec3& ng = pr.ng;  // normalize(m.geometricNormal(pr.tri))
       const Vec3 d = q - p;
       const float d2 = lengthSquared(d);
       if (!(d2 > 0)) return false;
@@ -151,7 +167,8 @@ bool LightSampler::sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, 
       const float pdf_area = tri_pdf_area_[pr.tri];
       const float pdf = pdf_area * d2 / std::fabs(cosl);
       if (!(pdf > 0) || !std::isfinite(pdf)) return false;
-      ls->E = lt.spectrum * (cosp / pdf);
+      ls->spectrum = &lt.spectrum;
+      ls->scale = cosp / pdf;
       ls->wi = wi;
       ls->distance = dist;
       ls->target = offsetRayOrigin(q, cosl > 0 ? ng : -ng);

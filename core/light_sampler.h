@@ -53,6 +53,21 @@ struct LightSample {
   bool infinite = false;  // directional: shadow ray to infinity along wi
 };
 
+// The same sample with its contribution left as a factor of the light's spectrum: E is
+// *spectrum * scale, bit for bit (LightSampler::sample forms exactly that product), so a caller can
+// fold the product into its own per-band loop and make no 41-band temporaries.
+struct ScaledLightSample {
+  const Spectrum* spectrum = nullptr;
+  float scale = 0;
+  Vec3 wi;
+  float distance = 0;
+  Vec3 target;
+  float pdf = 0;
+  int32_t light = -1;
+  bool delta = false;
+  bool infinite = false;
+};
+
 class LightSampler {
  public:
   explicit LightSampler(const Scene& scene);
@@ -61,6 +76,8 @@ class LightSampler {
   // point on an area light. Returns false when there is nothing to add (no light, back-facing,
   // below the horizon, zero pdf).
   bool sample(const Vec3& p, const Vec3& n, float u_select, Vec2 u, LightSample* ls) const;
+  // The same, with E as spectrum x scale (see ScaledLightSample).
+  bool sampleScaled(const Vec3& p, const Vec3& n, float u_select, Vec2 u, ScaledLightSample* ls) const;
   // Area-measure pdf of sampling a point on emissive triangle `tri` (selection included).
   float pdfArea(uint32_t tri) const { return tri < tri_pdf_area_.size() ? tri_pdf_area_[tri] : 0.0f; }
   // Solid-angle pdf at a receiver of a point on emissive triangle `tri`, seen at distance d under
@@ -77,6 +94,7 @@ class LightSampler {
   struct Primitive {
     int32_t light;
     uint32_t tri;  // emissive triangle (area lights)
+    Vec3 ng;       // its unit geometric normal (area lights)
   };
   const Scene& scene_;
   Vec3 scene_center_;

@@ -4,7 +4,9 @@
 // Photometry: X_v = K_m * integral(V(lambda) X_e,lambda d lambda), K_m = 683 lm/W, V = CIE 1931 ybar,
 // evaluated as K_m * sum_b X_b * ybar_b * 10 nm with band-averaged CMFs (CIE 15:2004).
 #include <array>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -45,10 +47,35 @@ struct Spectrum {
 
   float sum() const { float s = 0; for (float x : v) s += x; return s; }
   float average() const { return sum() / float(kSpectrumBands); }
-  float maxValue() const { float m = v[0]; for (float x : v) m = x > m ? x : m; return m; }
+  // The first band's value that no later band exceeds: m = v[0]; m = x > m ? x : m over the bands
+  // (so a NaN counts only in band 0). Computed in 8 independent lanes (SIMD; one serial chain of 41
+  // comparisons was a visible part of a path vertex), which gives the same value except possibly
+  // the sign of a zero maximum; that case takes the serial loop, so the result is bit for bit it.
+  float maxValue() const {
+    float m[8];
+    for (float& x : m) x = v[0];
+    constexpr int kFull = kSpectrumBands / 8 * 8;
+    for (int i = 0; i < kFull; i += 8)
+      for (int k = 0; k < 8; ++k) m[k] = v[i + k] > m[k] ? v[i + k] : m[k];
+    float r = m[0];
+    for (int k = 1; k < 8; ++k) r = m[k] > r ? m[k] : r;
+    for (int i = kFull; i < kSpectrumBands; ++i) r = v[i] > r ? v[i] : r;
+    return r == 0.0f ? serialMaxValue() : r;
+  }
+  float serialMaxValue() const { float m = v[0]; for (float x : v) m = x > m ? x : m; return m; }
   float minValue() const { float m = v[0]; for (float x : v) m = x < m ? x : m; return m; }
-  bool isBlack() const { for (float x : v) if (x != 0.0f) return false; return true; }
-  bool isFinite() const { for (float x : v) if (!std::isfinite(x)) return false; return true; }
+  // Both on the bit patterns, without early exit, so they vectorise: black = every band is +-0,
+  // finite = no band has the all-ones exponent of Inf/NaN.
+  bool isBlack() const {
+    uint32_t any = 0;
+    for (float x : v) any |= std::bit_cast<uint32_t>(x) & 0x7fffffffu;
+    return any == 0;
+  }
+  bool isFinite() const {
+    uint32_t bad = 0;
+    for (float x : v) bad |= uint32_t((std::bit_cast<uint32_t>(x) & 0x7f800000u) == 0x7f800000u);
+    return bad == 0;
+  }
   bool operator==(const Spectrum& o) const { return v == o.v; }
 };
 

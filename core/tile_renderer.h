@@ -93,11 +93,12 @@ Image renderTiles(const Tracer& pt, const Camera& camera, const RenderSettings& 
   const auto t0 = std::chrono::steady_clock::now();
   tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
   TileCounters total;
+  const Camera::RayBasis basis = camera.rayBasis();  // once per render, not per camera ray
   Image img = renderTileLoop(camera, settings, arena, progress, &total,
                              [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* L) {
                                sampler.startPixelSample(x, y, uint32_t(s));
                                const Vec2 u = sampler.get2D();
-                               const Ray ray = camera.generateRay(float(x) + u.x, float(y) + u.y);
+                               const Ray ray = camera.generateRay(basis, float(x) + u.x, float(y) + u.y);
                                *L = pt.Li(ray, sampler, &tc.rays);
                                return true;
                              });

@@ -40,7 +40,8 @@ TEST(Photometry, OneWattAt555nmIsAbout683Lumens) {
   // V(lambda), which near the peak is 0.7% below V(555) = 1 (curvature of V over 10 nm).
   const double lm = photometric(monochromatic(555.0, 1.0));
   EXPECT_NEAR(lm, 683.0, 683.0 * 0.008);
-  // A flat 1 W spread over the whole 380-780 band: K_m * mean(V) * 1 W.
+  // Band averaging can only lower V below its peak V(555) = 1 (so lm <= 683), and by about 1 % at
+  // most here: a one-sided bound below, 675 lm.
   EXPECT_GT(lm, 675.0);
 }
 
