@@ -24,7 +24,6 @@
 
 #include "cache/render_methods.h"
 #include "core/geometry.h"
-#include "core/image_compare.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
 
@@ -35,9 +34,21 @@ double now() { return std::chrono::duration<double>(std::chrono::steady_clock::n
 
 struct Sequence {
   std::vector<Image> frames;
-  double seconds = 0;
+  double seconds = 0, build_seconds = 0;
   uint64_t records = 0;
 };
+
+// Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2) (per-pixel
+// relative errors are undefined on the black pixels of a smoke-filled view).
+double relRmse(const Image& a, const Image& ref) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < ref.pixels.size(); ++i) {
+    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
+    num += (ya - yr) * (ya - yr);
+    den += yr * yr;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
 
 double meanY(const Image& img) {
   double s = 0;
@@ -74,6 +85,7 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
   const double t0 = now();
   nlohmann::json summary;
   const auto b = buildSpatioTemporal(s, rt, in, settingsAt(spp, 1, threads, 0), p, state, {}, &summary);
+  q.build_seconds = now() - t0;
   for (const auto& i : in) {
     const MethodResult r = renderSpatioTemporal(s, rt, i, settingsAt(spp, 1, threads, i.time), p, state);
     q.frames.push_back(r.image);
@@ -160,8 +172,8 @@ int main(int argc, char** argv) {
     const double t0 = now();
     const Image ref = reference(s, rt, walk[size_t(k)], ref_spp, 1000 + uint64_t(k), threads);
     ref_seconds += now() - t0;
-    err_st += luminanceRelRMSE(w_st.frames[size_t(k)], ref) / nref;
-    err_pf += luminanceRelRMSE(w_pf.frames[size_t(k)], ref) / nref;
+    err_st += relRmse(w_st.frames[size_t(k)], ref) / nref;
+    err_pf += relRmse(w_pf.frames[size_t(k)], ref) / nref;
   }
   std::printf("\n## cost, walking observer\n| method | total time (s) | records created | mean relRMSE vs ref (%d frames) |\n"
               "|---|---|---|---|\n", nref);
@@ -184,7 +196,7 @@ int main(int argc, char** argv) {
   std::printf("| aric (spatio-temporal) | %.4f | %.2f |\n", flicker(f_st.frames), flicker(f_st.frames) / fr);
   std::printf("| aric-perframe | %.4f | %.2f |\n", flicker(f_pf.frames), flicker(f_pf.frames) / fr);
   std::printf("reference noise: relRMSE of two %d-spp renders of frame 0 with different seeds: %.4f\n", ref_spp,
-              luminanceRelRMSE(ref_other, ref_seq[0]));
+              relRmse(ref_other, ref_seq[0]));
   std::printf("static sequence cost: spatio-temporal %.2f s (%llu records), per-frame %.2f s (%llu records)\n",
               f_st.seconds, (unsigned long long)f_st.records, f_pf.seconds, (unsigned long long)f_pf.records);
 
@@ -225,18 +237,13 @@ int main(int argc, char** argv) {
     const double inc_s = now() - t0;
     uint64_t inc_created = 0, inc_reused = 0;
     for (const auto& x : b_inc) inc_created += x.value("records_created", 0), inc_reused += x.value("records_reused", 0);
-    auto fresh = makeCacheState();
-    nlohmann::json fsum;
-    const double t1 = now();
-    buildSpatioTemporal(s, rt, still, settingsAt(spp, 1, threads, 0), p, fresh.get(), {}, &fsum);
-    const double fresh_s = now() - t1;
     std::printf("\n## adding one keyframe (t = %.2f after %.2f; %zu instants after it)\n", t_last, t_prev, after.size());
     std::printf("| | build time (s) | records |\n|---|---|---|\n");
     std::printf("| append keyframe + build the new instants | %.2f | %llu extended, %llu created, %llu reuses |\n",
                 inc_s, (unsigned long long)summary.value("records_extended", 0), (unsigned long long)inc_created,
                 (unsigned long long)inc_reused);
-    std::printf("| fresh build of all %zu instants | %.2f | %llu |\n", still.size(), fresh_s,
-                (unsigned long long)fsum.value("records_total", 0));
+    std::printf("| fresh build of all %zu instants (the static sequence's build above) | %.2f | %llu |\n",
+                still.size(), f_st.build_seconds, (unsigned long long)f_st.records);
   }
   return 0;
 }

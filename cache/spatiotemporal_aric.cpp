@@ -4,6 +4,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <type_traits>
+#include <utility>
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -30,6 +32,32 @@ bool inFrustum(const Camera& c, const Vec3& p, float margin) {
   const float aspect = float(c.width) / float(c.height);
   const float sx = -dot(d, f.x) / (z * t * aspect), sy = dot(d, f.y) / (z * t);
   return std::fabs(sx) <= 1.0f + margin && std::fabs(sy) <= 1.0f + margin;
+}
+
+// A record's evaluations are deterministic in (position, streams, time): shortening a lifetime
+// revisits keyframe times it has already evaluated (T_e of a shorter lifetime is a node or check
+// instant of a longer one), so they are kept per record while its lifetime is decided. Exact: the
+// memo returns what the evaluation would.
+template <class P, class Eval>
+class MemoEval {
+ public:
+  MemoEval(Eval e, uint64_t* evaluations) : e_(std::move(e)), n_(evaluations) {}
+  P operator()(double t) {
+    for (const auto& [tt, r] : memo_)
+      if (tt == t) return r;
+    ++*n_;
+    memo_.emplace_back(t, e_(t));
+    return memo_.back().second;
+  }
+
+ private:
+  Eval e_;
+  uint64_t* n_;
+  std::vector<std::pair<double, P>> memo_;
+};
+template <class P, class Eval>
+MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations) {
+  return MemoEval<P, Eval>(std::move(e), evaluations);
 }
 
 constexpr float kFrustumMargin = 0.25f;  // "potentially" visible: a quarter image beyond the border
@@ -155,10 +183,9 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
             TemporalRecordCost cost;
             auto trial = r;
             gained[i] = extendTemporalRecord(
-                axis_, trial, lp_, [&](double t) { return eval(i, t); },
+                axis_, trial, lp_, memoEval<std::decay_t<decltype(r.r_s)>>([&](double t) { return eval(i, t); }, &evals[i]),
                 [&](const auto& rs, double t) { return visible(rs, t); },
                 [&](const auto& a, const auto& b) { return error(a, b); }, &cost);
-            evals[i] = cost.evaluations;
             if (gained[i] > 0 && !(trial.r_m.isFinite() && trial.r_e.isFinite())) {
               r.open = false;  // kept as it was, now closed: it fades out over the new step
               bad[i] = 1;
@@ -221,7 +248,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   const size_t new_s = placed.size() - held_s;
   std::vector<TemporalRecord<AricRecord>> made_s(new_s);
   std::vector<TemporalRecordCost> cost_s(new_s);
-  std::vector<uint64_t> rays_s(new_s, 0);
+  std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0);
   const uint64_t first_s = next_key_;
   next_key_ += new_s;
   std::vector<float> floor_s(new_s, 0);
@@ -235,7 +262,8 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
         floor_s[j] = floor;
         const uint64_t key = hashCombine(kSurfaceStream, first_s + j);
         made_s[j] = createTemporalRecord<AricRecord>(
-            axis_, n_s, t, lp_, [&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); },
+            axis_, n_s, t, lp_,
+            memoEval<AricRecord>([&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); }, &evals_s[j]),
             [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
             [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
       }
@@ -244,7 +272,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   uint64_t created_s = 0;
   for (size_t j = 0; j < new_s; ++j) {
     rays += rays_s[j];
-    evaluations += cost_s[j].evaluations;
+    evaluations += evals_s[j];
     short_vis += cost_s[j].shortened_visibility;
     short_photo += cost_s[j].shortened_photometry;
     auto& r = made_s[j];
@@ -272,7 +300,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
     const size_t new_v = vplaced.size() - held_v;
     std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
     std::vector<TemporalRecordCost> cost_v(new_v);
-    std::vector<uint64_t> rays_v(new_v, 0);
+    std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
     const uint64_t first_v = next_key_;
     next_key_ += new_v;
     arena.execute([&] {
@@ -281,7 +309,8 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           const Vec3 x = vplaced[held_v + j].p;
           const uint64_t key = hashCombine(kVolumeStream, first_v + j);
           made_v[j] = createTemporalRecord<VolumeRecord>(
-              axis_, n_s, t, lp_, [&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); },
+              axis_, n_s, t, lp_,
+              memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]),
               [&](const VolumeRecord& r, double tt) { return volumeVisible(r, tt); },
               [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); }, &cost_v[j]);
         }
@@ -289,7 +318,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
     });
     for (size_t j = 0; j < new_v; ++j) {
       rays += rays_v[j];
-      evaluations += cost_v[j].evaluations;
+      evaluations += evals_v[j];
       short_vis += cost_v[j].shortened_visibility;
       short_photo += cost_v[j].shortened_photometry;
       auto& r = made_v[j];
