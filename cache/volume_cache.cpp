@@ -59,7 +59,17 @@ struct EqSource {
   Vec3 target;          // shadow-ray end (direct sources); directional: far point along pos
   float far = 0;        // directional: distance to `target`
   bool visibility = false;  // test V at P
+  // Sources stored as I = L d^2 / tau(x_R, x_i): tau(x_R, x_i), so that the re-estimate at P,
+  // I tau(x_i, P), can be bounded (below); zero = not such a source.
+  Spectrum tau_ref{0.0f};
 };
+
+// [choice] docs/method.md: the re-estimate of an indirect source at P multiplies its value at x_R by
+// tau(x_i, P) / tau(x_R, x_i), a ratio that is exp(optical-depth difference) and explodes where the
+// smoke is dense (FDS soot: tau down to 1e-20, ratios up to 1e20 over one zone). It is bounded by
+// kMaxTauRatio per band: a source never counts more than this many times its value at x_R
+// (times the geometric 1/d^2 change).
+constexpr float kMaxTauRatio = 4.0f;
 
 struct SourceSet {
   std::vector<EqSource> src;
@@ -95,7 +105,10 @@ struct SourceSet {
         ++*rays;
         if (!tracer.visible(P, e.target)) continue;
       }
-      phi += I * tauDet(media, P, e.s.pos, time) * g;
+      Spectrum t = tauDet(media, P, e.s.pos, time);
+      if (!e.tau_ref.isBlack())
+        for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(t[b], kMaxTauRatio * e.tau_ref[b]);
+      phi += I * t * g;
     }
     return phi;
   }
@@ -366,6 +379,7 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
         Spectrum I = c * (fe.t * fe.t / fe.cos_l);
         for (int b = 0; b < kSpectrumBands; ++b) I[b] = tau[b] > 1e-20f ? I[b] / tau[b] : 0.0f;
         e.s.I = I;
+        e.tau_ref = tau;
         set.src.push_back(e);
       }
       if (fe.kind == FirstEvent::None || L.isBlack()) continue;
@@ -381,6 +395,7 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
       Spectrum I = L * (w4pi * d2);
       for (int b = 0; b < kSpectrumBands; ++b) I[b] = tau[b] > 1e-20f ? I[b] / tau[b] : 0.0f;
       e.s.I = I;
+      e.tau_ref = tau;
       set.src.push_back(e);
     }
   R.phi = phi_direct + phi_ind;
