@@ -5,22 +5,25 @@
 
 namespace smokevis {
 
-namespace {
-Spectrum mix(const Spectrum& a, float ca, const Spectrum& b, float cb, const Spectrum& c, float cc) {
+Spectrum temporalMix(const Spectrum& a, float ca, const Spectrum& b, float cb, const Spectrum& c, float cc) {
   Spectrum r;
   for (int i = 0; i < kSpectrumBands; ++i) r[i] = ca * a[i] + cb * b[i] + cc * c[i];
   return r;
 }
-}  // namespace
+
+double temporalRelativeError(double yp, double yd) {
+  if (yd == 0 && yp == 0) return 0;
+  return std::fabs(yp - yd) / std::max(std::fabs(yd), 1e-30);
+}
 
 VolumeRecord TemporalTraits<VolumeRecord>::combine(const VolumeRecord& a, double ca_d, const VolumeRecord& b,
                                                    double cb_d, const VolumeRecord& c, double cc_d) {
   const float ca = float(ca_d), cb = float(cb_d), cc = float(cc_d);
   VolumeRecord r = a;
-  r.phi = clampZero(mix(a.phi, ca, b.phi, cb, c.phi, cc));
+  r.phi = clampZero(temporalMix(a.phi, ca, b.phi, cb, c.phi, cc));
   for (int k = 0; k < kVolumeAxes; ++k) {
-    r.G1[k] = mix(a.G1[k], ca, b.G1[k], cb, c.G1[k], cc);
-    r.G2[k] = mix(a.G2[k], ca, b.G2[k], cb, c.G2[k], cc);
+    r.G1[k] = temporalMix(a.G1[k], ca, b.G1[k], cb, c.G1[k], cc);
+    r.G2[k] = temporalMix(a.G2[k], ca, b.G2[k], cb, c.G2[k], cc);
     r.len[k] = std::max(kTemporalMinLength, ca * a.len[k] + cb * b.len[k] + cc * c.len[k]);
   }
   r.phi_stderr_rel = std::max({a.phi_stderr_rel, b.phi_stderr_rel, c.phi_stderr_rel});
@@ -28,9 +31,7 @@ VolumeRecord TemporalTraits<VolumeRecord>::combine(const VolumeRecord& a, double
 }
 
 double temporalFluenceError(const VolumeRecord& predicted, const VolumeRecord& direct) {
-  const double yp = photometric(predicted.phi), yd = photometric(direct.phi);
-  if (yd == 0 && yp == 0) return 0;
-  return std::fabs(yp - yd) / std::max(std::fabs(yd), 1e-30);
+  return temporalRelativeError(photometric(predicted.phi), photometric(direct.phi));
 }
 
 }  // namespace smokevis

@@ -21,4 +21,8 @@ struct TemporalTraits<VolumeRecord> {
 // counterpart of the spatial rho test (0 when both are black).
 double temporalFluenceError(const VolumeRecord& predicted, const VolumeRecord& direct);
 
+// Shared by the payload adapters: ca a + cb b + cc c per band, and |yp - yd| / |yd| (0 when both are 0).
+Spectrum temporalMix(const Spectrum& a, float ca, const Spectrum& b, float cb, const Spectrum& c, float cc);
+double temporalRelativeError(double predicted, double direct);
+
 }  // namespace smokevis

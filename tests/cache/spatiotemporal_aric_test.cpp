@@ -13,28 +13,17 @@
 #include "cache/render_methods.h"
 #include "core/geometry.h"
 #include "volume_test_scenes.h"
+#include "../common/image_metrics.h"
 
 namespace smokevis {
 namespace {
+using testing::meanLuminance;
+using testing::relRmseLuminance;
 
 const std::vector<float> kTimes = {0, 10, 20, 30};
 const std::vector<float> kSigma = {0.15f, 0.3f, 0.45f, 0.6f};
 
-double meanLuminance(const Image& img) {
-  double s = 0;
-  for (const auto& p : img.pixels) s += photometric(p);
-  return s / double(img.pixels.size());
-}
 
-double relRmseLuminance(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < ref.pixels.size(); ++i) {
-    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
-    num += (ya - yr) * (ya - yr);
-    den += yr * yr;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
 
 RenderSettings settings(int threads = 2) {
   RenderSettings rs;

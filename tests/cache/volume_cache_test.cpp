@@ -9,9 +9,11 @@
 
 #include "core/geometry.h"
 #include "volume_test_scenes.h"
+#include "../common/image_metrics.h"
 
 namespace smokevis {
 namespace {
+using testing::relRmseLuminance;
 
 VolumeCacheParams fastParams() {
   VolumeCacheParams p;
@@ -22,15 +24,6 @@ VolumeCacheParams fastParams() {
   return p;
 }
 
-double relRmseLuminance(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < ref.pixels.size(); ++i) {
-    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
-    num += (ya - yr) * (ya - yr);
-    den += yr * yr;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
 
 TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
   Scene sc = testing::mediumRoomBlack(16, 0.45f, 0.5f, 0.5f);

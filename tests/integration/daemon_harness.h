@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <grpcpp/grpcpp.h>
+#include <nlohmann/json.hpp>
 #include <gtest/gtest.h>
 
 #include "core/film.h"
@@ -210,6 +211,21 @@ inline void expectSameImages(const fs::path& a, const fs::path& b) {
     ASSERT_EQ(x.height, y.height) << name;
     for (size_t i = 0; i < x.pixels.size(); ++i) ASSERT_TRUE(x.pixels[i] == y.pixels[i]) << name << " pixel " << i;
   }
+}
+
+// A copy of scenes/smoke-corridor in `dir` whose medium lists only the keyframes at 0 and 60 s
+// (the tests add the 120 s one over gRPC); returns its scene.json.
+inline fs::path twoKeyframeCorridor(const fs::path& dir) {
+  const fs::path src = fs::path(sourceDir()) / "scenes/smoke-corridor";
+  fs::create_directories(dir);
+  auto scene = nlohmann::json::parse(readFileText(src / "scene.json"));
+  auto& kfs = scene["media"][0]["keyframes"];
+  EXPECT_EQ(kfs.size(), 3u);
+  EXPECT_EQ(kfs[2]["time"].get<double>(), 120.0);
+  kfs.erase(2);
+  std::ofstream(dir / "scene.json") << scene.dump(1);
+  for (const char* f : {"smoke_0.vdb", "smoke_1.vdb"}) fs::copy_file(src / f, dir / f);
+  return dir / "scene.json";
 }
 
 }  // namespace smokevis::test

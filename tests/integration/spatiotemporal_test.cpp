@@ -10,19 +10,6 @@ using namespace smokevis::test;
 
 namespace {
 
-// A copy of scenes/smoke-corridor whose medium lists only the keyframes at 0 and 60 s.
-fs::path twoKeyframeCorridor(const fs::path& dir) {
-  const fs::path src = fs::path(sourceDir()) / "scenes/smoke-corridor";
-  fs::create_directories(dir);
-  auto scene = nlohmann::json::parse(readFileText(src / "scene.json"));
-  auto& kfs = scene["media"][0]["keyframes"];
-  EXPECT_EQ(kfs.size(), 3u);
-  kfs.erase(2);
-  std::ofstream(dir / "scene.json") << scene.dump(1);
-  for (const char* f : {"smoke_0.vdb", "smoke_1.vdb"}) fs::copy_file(src / f, dir / f);
-  return dir / "scene.json";
-}
-
 fs::path writeStudy(const fs::path& dir, const std::string& times) {
   fs::create_directories(dir);
   const fs::path p = dir / "study.json";

@@ -9,20 +9,13 @@
 #include "cache/render_methods.h"
 #include "core/geometry.h"
 #include "tests/common/test_scenes.h"
+#include "../common/image_metrics.h"
 
 using namespace smokevis;
 using namespace smokevis::testing;
 
 namespace {
-double relRmseLuminance(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) {
-    const double y = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
-    num += (y - r) * (y - r);
-    den += r * r;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
+using smokevis::testing::relRmseLuminance;
 }  // namespace
 
 TEST(AricRender, IdenticalRecordsAndImagesForOneAndTwoThreadsNoNaN) {

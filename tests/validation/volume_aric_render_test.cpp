@@ -9,29 +9,18 @@
 #include "../cache/volume_test_scenes.h"
 #include "cache/render_methods.h"
 #include "core/geometry.h"
+#include "../common/image_metrics.h"
 
 namespace smokevis {
 namespace {
+using testing::meanLuminance;
+using testing::relRmseLuminance;
 constexpr int kRefSpp = 2048;
 // Measured (16x16, 4 spp vs 2048 spp): mean +2.9% (the volume records' bias, docs/method.md), relRMSE 7.2%
 // (pt noise included).
 constexpr double kMeanTol = 0.05, kRmseTol = 0.10;
 
-double meanLuminance(const Image& img) {
-  double s = 0;
-  for (const auto& p : img.pixels) s += photometric(p);
-  return s / double(img.pixels.size());
-}
 
-double relRmseLuminance(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < ref.pixels.size(); ++i) {
-    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
-    num += (ya - yr) * (ya - yr);
-    den += yr * yr;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
 
 // Grey room (rho = 0.5) with a lamp in clear air above a homogeneous haze (sigma_t = 0.45 /m,
 // albedo 0.5): the image mixes in-scattered light (volume records) and lit walls seen through the

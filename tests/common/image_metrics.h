@@ -1,0 +1,29 @@
+#pragma once
+// Image metrics shared by the tests that compare a cache's render with the converged path tracer.
+#include <algorithm>
+#include <cmath>
+
+#include "core/film.h"
+#include "core/spectrum.h"
+
+namespace smokevis::testing {
+
+inline double meanLuminance(const Image& img) {
+  double s = 0;
+  for (const auto& p : img.pixels) s += photometric(p);
+  return s / double(std::max<size_t>(img.pixels.size(), 1));
+}
+
+// Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2) (defined on
+// black reference pixels, unlike a per-pixel relative error).
+inline double relRmseLuminance(const Image& a, const Image& ref) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < ref.pixels.size(); ++i) {
+    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
+    num += (ya - yr) * (ya - yr);
+    den += yr * yr;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+}  // namespace smokevis::testing
