@@ -308,7 +308,6 @@ void AricCache::writeRecordsPng(const Image& image, const Camera& camera, const 
 // record p, n, u, v, len[8], E, G1[8], G2[8], Grot1[8], Grot2[8], E_stderr_lux, id.
 namespace {
 constexpr uint32_t kAricPayloadVersion = 1;
-constexpr size_t kAricRecordBytes = 4 * (12 + 8 + 33 * kSpectrumBands + 2);
 }  // namespace
 
 void AricCache::serialize(RecordWriter& w) const {
@@ -326,20 +325,7 @@ void AricCache::serialize(RecordWriter& w) const {
   w.f(s_.time);
   w.box(index_.world());
   w.u<uint64_t>(records_.size());
-  for (const AricRecord& R : records_) {
-    w.vec(R.p);
-    w.vec(R.n);
-    w.vec(R.u);
-    w.vec(R.v);
-    for (float l : R.len) w.f(l);
-    w.spectrum(R.E);
-    for (const Spectrum& g : R.G1) w.spectrum(g);
-    for (const Spectrum& g : R.G2) w.spectrum(g);
-    for (const Spectrum& g : R.Grot1) w.spectrum(g);
-    for (const Spectrum& g : R.Grot2) w.spectrum(g);
-    w.f(R.E_stderr_lux);
-    w.u<uint32_t>(R.id);
-  }
+  for (const AricRecord& R : records_) fields(w, R);  // cache/record_codec.h
 }
 
 std::unique_ptr<AricCache> AricCache::deserialize(RecordReader& r) {
@@ -372,19 +358,8 @@ std::unique_ptr<AricCache> AricCache::deserialize(RecordReader& r) {
   c->records_.reserve(n);
   for (uint64_t i = 0; i < n; ++i) {
     AricRecord R;
-    R.p = r.vec();
-    R.n = r.vec();
-    R.u = r.vec();
-    R.v = r.vec();
-    for (float& l : R.len) l = r.f();
-    R.E = r.spectrum();
-    for (Spectrum& g : R.G1) g = r.spectrum();
-    for (Spectrum& g : R.G2) g = r.spectrum();
-    for (Spectrum& g : R.Grot1) g = r.spectrum();
-    for (Spectrum& g : R.Grot2) g = r.spectrum();
-    R.E_stderr_lux = r.f();
-    const uint32_t id = r.u<uint32_t>();
-    if (id != i) r.fail("ARIC record " + std::to_string(i) + " has id " + std::to_string(id));
+    fields(r, R);  // cache/record_codec.h
+    if (R.id != i) r.fail("ARIC record " + std::to_string(i) + " has id " + std::to_string(R.id));
     if (!R.isFinite()) r.fail("ARIC record " + std::to_string(i) + " is not finite");
     c->insert(std::move(R));  // same boxes, same order: the same octree as the original
   }

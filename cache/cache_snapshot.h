@@ -6,6 +6,16 @@
 // InputError(file, "sections/<kind>", ...). A cache adds its records by adding one entry to
 // snapshotSectionCodecs() (cache/cache_snapshot.cpp); the payload encodings version themselves
 // (first u32 of each payload), meta["payload_version"] versions the set of sections.
+//
+// Sections: "aric.surface", "mdic.surface", "hmdic.surface" (self-contained record sets),
+// "aric.volume" (the volume ARIC cache of `--method aric` on a scene with static media) and
+// "aric.spatiotemporal" (the spatio-temporal surface + volume records of studies on smoke with
+// keyframes). The last two hold references to the scene and its tracer, so they are decoded
+// against the scene the snapshot is restored into (SnapshotScene; the daemon restores per scene
+// and checks the scene's digest first); without one they are refused. The cache keys name the
+// scene and tracer by address (cache/volume_methods.cpp, spatiotemporal_methods.cpp): a snapshot
+// stores them with the addresses replaced by "<scene>" / "<tracer>", and restore puts the
+// restoring scene's addresses back, so the next study on that scene finds its records.
 #include <functional>
 #include <string>
 #include <string_view>
@@ -14,15 +24,26 @@
 namespace smokevis {
 
 struct CacheState;
+struct Scene;
+class RayTracer;
+
+// The scene a CacheState belongs to (both null: unknown; scene-bound sections are then refused at
+// decode and their keys written unchanged at encode).
+struct SnapshotScene {
+  const Scene* scene = nullptr;
+  const RayTracer* tracer = nullptr;
+};
 
 struct SnapshotSectionCodec {
   std::string kind;  // section name, e.g. "aric.surface"
-  std::function<bool(const CacheState&, std::string* payload)> encode;
-  std::function<void(std::string_view payload, CacheState* state, const std::string& file)> decode;
+  std::function<bool(const CacheState&, const SnapshotScene&, std::string* payload)> encode;
+  std::function<void(std::string_view payload, CacheState* state, const SnapshotScene&, const std::string& file)>
+      decode;
 };
 
 const std::vector<SnapshotSectionCodec>& snapshotSectionCodecs();
 
-inline constexpr int kCachePayloadVersion = 1;
+// 1: surface records only; 2: + aric.volume, aric.spatiotemporal, keys without addresses.
+inline constexpr int kCachePayloadVersion = 2;
 
 }  // namespace smokevis

@@ -95,9 +95,14 @@ struct CacheSnapshot;  // cache/snapshot.h: versioned, checksummed container of 
 //  "misses": m, ...anything else the caches want to report}
 nlohmann::json cacheStateStats(const CacheState& state);
 // The records as sections (one per record kind); meta["payload_version"] versions their encoding.
-CacheSnapshot serializeCacheState(const CacheState& state);
-// A new CacheState from a snapshot; throws InputError (naming the section) on anything it cannot
-// decode, so the caller swaps it in only when it is complete.
-std::shared_ptr<CacheState> deserializeCacheState(const CacheSnapshot& snapshot, const std::string& file);
+// scene / tracer: those the state was filled for (cache/cache_snapshot.h: keys are stored without
+// their addresses).
+CacheSnapshot serializeCacheState(const CacheState& state, const Scene* scene = nullptr,
+                                  const RayTracer* tracer = nullptr);
+// A new CacheState from a snapshot, for `scene` / `tracer` (the volume and spatio-temporal caches
+// refer to them; without them those sections are refused); throws InputError (naming the file and
+// section) on anything it cannot decode, so the caller swaps it in only when it is complete.
+std::shared_ptr<CacheState> deserializeCacheState(const CacheSnapshot& snapshot, const std::string& file,
+                                                  const Scene* scene = nullptr, const RayTracer* tracer = nullptr);
 
 }  // namespace smokevis

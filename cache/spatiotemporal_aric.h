@@ -69,6 +69,7 @@ class SpatioTemporalAric {
   const TemporalRecord<VolumeRecord>& volumeRecord(size_t i) const { return vol_[i]; }
 
  private:
+  friend struct SpatioTemporalAricCodec;  // snapshot payload (cache/cache_snapshot.cpp)
   AricRecord evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t, uint64_t* rays) const;
   VolumeRecord evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays) const;
   const Camera* cameraAt(double t) const;

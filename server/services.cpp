@@ -632,7 +632,7 @@ grpc::Status CacheServiceImpl::SnapshotCache(grpc::ServerContext* ctx, const v1:
     CacheSnapshot snap;
     {
       auto lock = lockScene(*h, ctx);
-      snap = serializeCacheState(*h->cache);
+      snap = serializeCacheState(*h->cache, h->scene.get(), h->tracer.get());
     }
     snap.meta["scene_id"] = h->id;
     snap.meta["scene_digest"] = h->digest;
@@ -658,20 +658,30 @@ grpc::Status CacheServiceImpl::RestoreCache(grpc::ServerContext* ctx, const v1::
     const fs::path path = fs::path(d_.config.data_dir) / "snapshots" / h->id / (req->name() + ".svcache");
     if (!fs::exists(path)) throw NotFoundError("no snapshot '" + req->name() + "' for scene '" + h->id + "'");
     const std::string shown = h->id + "/" + req->name() + ".svcache";
+    auto refused = [&](const InputError& e) {
+      std::string msg = e.what();
+      if (auto p = msg.find(path.string()); p != std::string::npos) msg.replace(p, path.string().size(), shown);
+      return PreconditionError("snapshot refused, the held cache is unchanged: " + msg);
+    };
     CacheSnapshot snap;
     try {
       snap = readSnapshotFile(path.string());  // checks magic, version, checksum: all or nothing
     } catch (const InputError& e) {
-      std::string msg = e.what();
-      if (auto p = msg.find(path.string()); p != std::string::npos) msg.replace(p, path.string().size(), shown);
-      throw PreconditionError("snapshot refused, the held cache is unchanged: " + msg);
+      throw refused(e);
     }
     if (snap.meta.value("scene_digest", std::string()) != h->digest)
       throw PreconditionError("snapshot '" + req->name() + "' was taken of a different version of scene '" + h->id +
                               "'; the held cache is unchanged");
-    std::shared_ptr<CacheState> fresh = deserializeCacheState(snap, shown);
+    std::shared_ptr<CacheState> fresh;
     {
+      // Decoded into a new state against this scene (the volume and spatio-temporal records refer
+      // to it), under the scene's lock (a keyframe being added changes its media), then swapped in.
       auto lock = lockScene(*h, ctx);
+      try {
+        fresh = deserializeCacheState(snap, shown, h->scene.get(), h->tracer.get());
+      } catch (const InputError& e) {
+        throw refused(e);
+      }
       h->cache = fresh;
     }
     const json st = cacheStateStats(*fresh);
