@@ -20,16 +20,29 @@ namespace {
 constexpr float kMaxSurvival = 0.99f;
 }
 
+namespace {
+// sin and cos of x for |x| <= pi/4 (no range reduction needed there): the minimax polynomials of
+// Cephes' sinf/cosf (S. Moshier), error about 1 ulp; inline and branch-free, where the libm sincosf
+// call was a visible part of a path vertex.
+inline void sinCosQuarterPi(float x, float* s, float* c) {
+  const float z = x * x;
+  *s = x + x * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
+  *c = 1.0f - 0.5f * z + z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
+}
+}  // namespace
+
 Vec3 sampleCosineHemisphere(Vec2 u) {
   // Concentric mapping of [0,1)^2 to the unit disk (Shirley & Chiu 1997), lifted to the hemisphere.
   const float a = 2.0f * u.x - 1.0f, b = 2.0f * u.y - 1.0f;
   if (a == 0.0f && b == 0.0f) return {0, 0, 1};
-  // Both wedges computed and one selected (no data-dependent branch, which mispredicted half the
-  // time); the unused quotient may be +-inf and is discarded.
+  // Wedge |a| > |b|: r = a, phi = q = (pi/4) (b/a), (x, y) = r (cos q, sin q); else r = b,
+  // phi = pi/2 - q with q = (pi/4) (a/b), (x, y) = r (sin q, cos q). Operands selected first, one
+  // division, |q| <= pi/4 (no data-dependent branch, which mispredicted half the time).
   const bool wedge_a = std::fabs(a) > std::fabs(b);
-  const float phi_a = (kPi / 4.0f) * (b / a), phi_b = (kPi / 2.0f) - (kPi / 4.0f) * (a / b);
-  const float r = wedge_a ? a : b, phi = wedge_a ? phi_a : phi_b;
-  const float x = r * std::cos(phi), y = r * std::sin(phi);
+  const float r = wedge_a ? a : b, q = (kPi / 4.0f) * ((wedge_a ? b : a) / r);
+  float sq, cq;
+  sinCosQuarterPi(q, &sq, &cq);
+  const float x = r * (wedge_a ? cq : sq), y = r * (wedge_a ? sq : cq);
   return {x, y, std::sqrt(std::max(0.0f, 1.0f - x * x - y * y))};
 }
 
@@ -38,12 +51,11 @@ PathTracer::PathTracer(const Scene& scene, const RayTracer& tracer, float time)
   if (!scene.media.empty()) vol_ = std::make_shared<const VolPathTracer>(scene, tracer, time);
 }
 
-bool PathTracer::sampleDirectScaled(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays,
+bool PathTracer::sampleDirectScaled(const Vec3& p, const Vec3& n, const Vec3& o, Sampler& sampler, uint64_t* rays,
                                     ScaledLightSample* ls, uint64_t* sample_key) const {
   const float u_select = sampler.get1D();
   const Vec2 u = sampler.get2D();
   if (!lights_.sampleScaled(p, n, u_select, u, ls)) return false;
-  const Vec3 o = offsetRayOrigin(p, n);
   ++*rays;
   if (ls->infinite ? tracer_.occluded(Ray{o, ls->wi, kInfinity}) : !tracer_.visible(o, ls->target)) return false;
   if (sample_key)
@@ -55,10 +67,10 @@ bool PathTracer::sampleDirectScaled(const Vec3& p, const Vec3& n, Sampler& sampl
 Spectrum PathTracer::estimateDirect(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, bool mis) const {
   ScaledLightSample ls;
   uint64_t key = 0;
-  if (!sampleDirectScaled(p, n, sampler, rays, &ls, vol_ ? &key : nullptr)) return Spectrum(0.0f);
+  const Vec3 o = offsetRayOrigin(p, n);
+  if (!sampleDirectScaled(p, n, o, sampler, rays, &ls, vol_ ? &key : nullptr)) return Spectrum(0.0f);
   Spectrum E = *ls.spectrum * ls.scale;
   if (vol_) {  // smoke: unbiased transmittance (tracking stream keyed by this sample's numbers)
-    const Vec3 o = offsetRayOrigin(p, n);
     const Vec3 end = ls.infinite ? o + ls.wi * (2.0f * length(scene_.bounds().diagonal()) +
                                                 distance(o, scene_.bounds().center()) + 1.0f)
                                  : ls.target;
@@ -116,12 +128,13 @@ Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays,
     const Spectrum& rho = scene_.materials[hit.material].reflectance;
     if (rho.isBlack()) break;
     const Vec3 n = dot(hit.ng, wo) >= 0.0f ? hit.ng : -hit.ng;  // two-sided Lambertian
+    const Vec3 o = offsetRayOrigin(hit.p, n);  // origin of the shadow ray and of the continuation
 
     // Next-event estimation: f * E_s with f = rho / pi (nothing to add when the sample failed or
     // is occluded: L + 0 = L).
     {
       ScaledLightSample ls;
-      if (sampleDirectScaled(hit.p, n, sampler, rays, &ls)) {
+      if (sampleDirectScaled(hit.p, n, o, sampler, rays, &ls)) {
         const float w = ls.delta ? 1.0f : powerHeuristic(ls.pdf, dot(n, ls.wi) * kInvPi);
         const Spectrum& S = *ls.spectrum;
         for (int b = 0; b < kSpectrumBands; ++b) L[b] += ((beta[b] * rho[b]) * ((S[b] * ls.scale) * w)) * kInvPi;
@@ -139,9 +152,9 @@ Spectrum PathTracer::Li(const Ray& camera_ray, Sampler& sampler, uint64_t* rays,
     if (depth >= 1) {
       const float q = std::min(beta.maxValue(), kMaxSurvival);
       if (!(u_rr < q)) break;
-      beta /= q;
+      beta *= 1.0f / q;  // one division, not one per band
     }
-    ray = Ray{offsetRayOrigin(hit.p, n), Frame::fromZ(n).fromLocal(wl), kInfinity};
+    ray = Ray{o, Frame::fromZ(n).fromLocal(wl), kInfinity};
   }
   return L;
 }

@@ -107,8 +107,9 @@ class PathTracer {
   // The light sample and shadow ray of estimateDirect, without media or MIS: true when the sample
   // is unoccluded, E_s = *ls->spectrum * ls->scale (Li folds that into its own per-band loop).
   // *sample_key (if asked for) keys estimateDirect's transmittance stream by the sample's numbers.
-  bool sampleDirectScaled(const Vec3& p, const Vec3& n, Sampler& sampler, uint64_t* rays, ScaledLightSample* ls,
-                          uint64_t* sample_key = nullptr) const;
+  // o = offsetRayOrigin(p, n), the shadow ray's origin (the caller's vertex shares it).
+  bool sampleDirectScaled(const Vec3& p, const Vec3& n, const Vec3& o, Sampler& sampler, uint64_t* rays,
+                          ScaledLightSample* ls, uint64_t* sample_key = nullptr) const;
   const Scene& scene_;
   const RayTracer& tracer_;
   LightSampler lights_;

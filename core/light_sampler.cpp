@@ -159,7 +159,7 @@ bool LightSampler::sampleScaled(const Vec3& p, const Vec3& n, float u_select, Ve
       const float d2 = lengthSquared(d);
       if (!(d2 > 0)) return false;
       const float dist = std::sqrt(d2);
-      const Vec3 wi = d / dist;
+      const Vec3 wi = d * (1.0f / dist);  // one division, not three
       const float cosl = -dot(ng, wi);  // > 0 when the receiver is in front of the emitter
       if (!(cosl > 0) && !(lt.two_sided && cosl < 0)) return false;
       const float cosp = surface ? dot(n, wi) : 1.0f;

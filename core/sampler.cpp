@@ -38,6 +38,14 @@ constexpr detail::SobolDim1ReversedTable makeDim1Reversed() {
 
 namespace detail {
 constinit const SobolDim1ReversedTable kSobolDim1Reversed = makeDim1Reversed();
+namespace {
+constexpr MixedDimensionTable makeMixedDimensions() {
+  MixedDimensionTable r{};
+  for (uint32_t d = 0; d < kMixedDimensions; ++d) r.t[d] = mixBits(d);
+  return r;
+}
+}  // namespace
+constinit const MixedDimensionTable kMixedDimension = makeMixedDimensions();
 }  // namespace detail
 
 uint32_t sobolDim1(uint32_t i) {

@@ -20,7 +20,7 @@
 namespace smokevis {
 
 // 64-bit mixer (splitmix64 finaliser / Stafford variant 13).
-inline uint64_t mixBits(uint64_t v) {
+constexpr uint64_t mixBits(uint64_t v) {
   v ^= v >> 31;
   v *= 0x7fb5d329728ea185ull;
   v ^= v >> 27;
@@ -72,6 +72,14 @@ inline uint32_t sobolDim1Reversed(uint32_t r) {
   const auto& t = kSobolDim1Reversed.t;
   return t[0][r & 0xffu] ^ t[1][(r >> 8) & 0xffu] ^ t[2][(r >> 16) & 0xffu] ^ t[3][r >> 24];
 }
+// mixBits(d) for the first kMixedDimensions dimensions (a path vertex uses 6-8 of them), so a
+// sampler dimension costs one mixBits instead of two; later dimensions compute it.
+constexpr uint32_t kMixedDimensions = 256;
+struct MixedDimensionTable {
+  uint64_t t[kMixedDimensions];
+};
+extern const MixedDimensionTable kMixedDimension;  // 2 KiB, constant-initialised
+inline uint64_t mixedDimension(uint32_t d) { return d < kMixedDimensions ? kMixedDimension.t[d] : mixBits(d); }
 }  // namespace detail
 
 // [0,1) from 32 random bits (keeps 24 bits so the result is strictly below 1 in float).
@@ -119,7 +127,7 @@ class Sampler {
 
  private:
   // uint32_t(hashCombine(stream_hash_, d)), bit for bit.
-  uint32_t dimHash(uint32_t d) const { return uint32_t(mixBits(stream_hash_ ^ (mixBits(d) + stream_add_))); }
+  uint32_t dimHash(uint32_t d) const { return uint32_t(mixBits(stream_hash_ ^ (detail::mixedDimension(d) + stream_add_))); }
   uint64_t seed_ = 0;
   uint64_t stream_hash_ = 0;
   uint64_t stream_add_ = 0x9e3779b97f4a7c15ull;  // of stream_hash_ = 0

@@ -28,10 +28,11 @@ struct TileCounters {
   uint64_t rejected = 0;  // non-finite samples (counted by the loop)
 };
 
-// The tile loop itself, for any per-sample shading: `sample(x, y, s, sampler, counters, &L)` gives
-// sample s of pixel (x, y) (false: the sample adds nothing, e.g. a camera ray into the void); the
-// sampler is the tile's, the function starts the pixel sample itself. Non-finite L are rejected and
-// counted; the pixel is the mean of its spp samples (box filter). Tiles run in `arena`.
+// The tile loop itself, for any per-sample shading: `sample(x, y, s, sampler, counters, &L)` writes
+// sample s of pixel (x, y) into L (false: the sample adds nothing, e.g. a camera ray into the void,
+// and L need not be written); the sampler is the tile's, the function starts the pixel sample
+// itself. Non-finite L are rejected and counted; the pixel is the mean of its spp samples (box
+// filter). Tiles run in `arena`.
 template <typename SampleFn>
 Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::task_arena& arena,
                      const ProgressCallback& progress, TileCounters* total, SampleFn&& sample) {
@@ -51,11 +52,11 @@ Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::
     const int x1 = std::min(W, x0 + kTile), y1 = std::min(H, y0 + kTile);
     Sampler sampler(settings.seed);
     TileCounters tc;
+    Spectrum L;  // once per tile, not zero-filled per sample: `sample` sets it whenever it returns true
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
         std::array<double, kSpectrumBands> acc{};
         for (int s = 0; s < spp; ++s) {
-          Spectrum L;
           if (!sample(x, y, s, sampler, tc, &L)) continue;
           if (!L.isFinite()) {
             ++tc.rejected;

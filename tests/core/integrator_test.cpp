@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -25,6 +27,23 @@ TEST(Integrator, CosineSamplingIsOnTheHemisphere) {
     mean_cos += w.z;
   }
   EXPECT_NEAR(mean_cos / N, 2.0 / 3.0, 2e-3);  // E[cos] under cos/pi
+}
+
+TEST(Integrator, CosineSamplingIsTheConcentricMapping) {
+  // The inline sin/cos polynomials give Shirley & Chiu's concentric map (computed here with libm's
+  // sin/cos) to float precision, in every wedge and at the wedge boundaries.
+  double worst = 0;
+  for (int i = 0; i <= 256; ++i)
+    for (int j = 0; j <= 256; ++j) {
+      const Vec2 u{std::min(float(i) / 256.0f, 0.99999994f), std::min(float(j) / 256.0f, 0.99999994f)};
+      const double a = 2.0 * u.x - 1.0, b = 2.0 * u.y - 1.0;
+      if (a == 0 && b == 0) continue;
+      const bool wa = std::fabs(a) > std::fabs(b);
+      const double r = wa ? a : b, phi = wa ? (kPi / 4) * (b / a) : kPi / 2 - (kPi / 4) * (a / b);
+      const Vec3 w = sampleCosineHemisphere(u);
+      worst = std::max({worst, std::fabs(w.x - r * std::cos(phi)), std::fabs(w.y - r * std::sin(phi))});
+    }
+  EXPECT_LT(worst, 1e-6);
 }
 
 TEST(Integrator, FurnaceEnclosureRadianceIsEmissionOverOneMinusRho) {

@@ -93,7 +93,8 @@ TEST(Sampler, FastPathIsBitForBitItsDefinition) {
     Sampler s(seed);
     for (uint64_t stream : {uint64_t{0}, uint64_t{3}, Sampler::pixelStream(17, 91), uint64_t{0xffffffffffff}}) {
       for (uint32_t index : {0u, 1u, 2u, 31u, 1000u, 65535u, 0x7fffffffu, 0xffffffffu}) {
-        for (uint32_t dim = 0; dim < 40; ++dim) {
+        // Dimensions past detail::kMixedDimensions (256) hash without the table.
+        for (uint32_t dim = 0; dim < 300; dim += (dim < 40 || (dim >= 250 && dim < 262)) ? 1 : 19) {
           const uint32_t h = uint32_t(hashCombine(hashCombine(seed, stream), dim));
           const uint32_t i = owenScramble(index, h);
           const float x = bitsToUnitFloat(owenScramble(sobolDim0(i), h * 0x9e3779b9u + 1u));
