@@ -1,8 +1,8 @@
 // Media benchmark (issue 3): smoke-corridor frame time and luminance relRMSE against spp, the
 // majorant grid against one global majorant on the same image (on the corridor's uniform layer and
 // on sparse smoke: dense puffs in otherwise clear air), cost against smoke density, and the Cornell
-// box frame time (which must not change: no media => renderPathTraced never enters the volumetric
-// code).
+// box (no media) through the surface path tracer against the same scene forced through the
+// volumetric path tracer, which is what renderPathTraced's dispatch on scene.media.empty() saves.
 // Usage: media_bench [--size W] [--ref-spp N] [--time T] [--threads T] [--runs R]
 //        [--part all|corridor|sparse|cornell]
 #include <algorithm>
@@ -19,6 +19,7 @@
 #include "core/integrator.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
+#include "core/volpath.h"
 
 #include <nlohmann/json.hpp>
 #include <openvdb/openvdb.h>
@@ -179,16 +180,33 @@ int main(int argc, char** argv) {
   }
 
   if (part == "all" || part == "cornell") {
-    // Cornell box: no media, plain path tracer.
+    // Cornell box (no media): the surface path tracer, which renderPathTraced runs, against the same
+    // scene forced through the volumetric path tracer (what the dispatch on scene.media.empty()
+    // saves); runs interleaved, medians.
     Scene c = loadScene(dir + "/scenes/cornell-box/scene.json");
     c.camera.width = c.camera.height = 128;
     RayTracer rtc(c);
-    double best = 1e30;
-    for (int r = 0; r < 3; ++r) {
-      render(c, rtc, 16, 1, threads, 0, &secs);
-      best = std::min(best, secs);
+    RenderSettings rs;
+    rs.spp = 16;
+    rs.seed = 1;
+    rs.threads = threads;
+    std::vector<double> ts, tv;
+    uint64_t rays_s = 0, rays_v = 0;
+    Image is, iv;
+    for (int r = 0; r < runs; ++r) {
+      RenderStats st;
+      is = renderPathTraced(c, rtc, c.camera, rs, &st);
+      ts.push_back(st.wall_seconds);
+      rays_s = st.rays;
+      iv = renderVolPathTraced(c, rtc, c.camera, rs, &st);
+      tv.push_back(st.wall_seconds);
+      rays_v = st.rays;
     }
-    std::printf("\nCornell box 128x128, 16 spp (no media): %.3f s (best of 3)\n", best);
+    const double ms = median(ts), mv = median(tv);
+    std::printf("\nCornell box 128x128, 16 spp, no media, median of %d: surface pt (dispatch) %.3f s (%llu rays), "
+                "volumetric pt forced %.3f s (%llu rays), ratio %.2f; relRMSE between the two images %.4f "
+                "(two independent 16-spp estimates: noise)\n",
+                runs, ms, (unsigned long long)rays_s, mv, (unsigned long long)rays_v, mv / ms, luminanceRelRMSE(iv, is));
   }
   return 0;
 }
