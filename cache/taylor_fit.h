@@ -63,8 +63,16 @@ TaylorFit fitAxisWithRhoTest(const Spectrum& E0, float length, const RhoTestPara
       F[j] = value(D[j]);
       ++out.evaluations;
       Y[j] = photometric(F[j]);
-      const double yref = std::max(std::fabs(Y[j]), 1e-3 * std::fabs(y0) + 1e-30);
-      w[j] = float(1.0 / (yref * yref) * (y0 > 0 ? y0 * y0 : 1.0));
+    }
+    // Weights 1/Y^2 normalised by Y(E0)^2, or, for a black record (E0 = 0: a surface in dense
+    // smoke or in shadow), by the largest sample's; 1/Y^2 alone overflowed the float to inf when
+    // the samples were black too (Y floored at 1e-30) and made G1 NaN (FDS corridor: 114 records).
+    double ymax = 0;
+    for (int j = 0; j < M; ++j) ymax = std::max(ymax, std::fabs(Y[j]));
+    const double s = y0 > 0 ? y0 : ymax;
+    for (int j = 0; j < M; ++j) {
+      const double yref = std::max(std::fabs(Y[j]), 1e-3 * s + 1e-30);
+      w[j] = float(s > 0 ? 1.0 / (yref * yref) * (s * s) : 1.0);
     }
     fitTaylor(E0, D, F, w, M, &out.G1, &out.G2);
     out.length = L;

@@ -144,7 +144,8 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
              {"volume_segments", vst.segments},
              {"volume_segments_skipped", vst.segments_skipped},
              {"axes_cut_by_rho", cs.axes_cut},
-             {"nonfinite_rejected", cs.nonfinite + fs.rejected + vst.rejected_nonfinite}};
+             // cs.nonfinite already counts the rejected surface records (fs.rejected): once each
+             {"nonfinite_rejected", cs.nonfinite + vst.rejected_nonfinite}};
   return r;
 }
 

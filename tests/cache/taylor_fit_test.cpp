@@ -124,3 +124,20 @@ TEST(TaylorFit, RhoCutsAnAxisCrossingAStepAndKeepsASmoothOne) {
   EXPECT_TRUE(tiny.cut);
   EXPECT_FLOAT_EQ(tiny.length, 0.01f);
 }
+
+TEST(TaylorFit, BlackRecordGetsFiniteGradients) {
+  // A surface in dense smoke: E0 = 0 and the samples black too (weights used to overflow to inf,
+  // giving NaN gradients and a rejected record), or black then lit (a light entering the axis).
+  RhoTestParams p;
+  p.rho = 0.1f;
+  p.min_length = 0.01f;
+  const TaylorFit black = fitAxisWithRhoTest(Spectrum(0.0f), 1.0f, p, [](float) { return Spectrum(0.0f); });
+  EXPECT_TRUE(black.G1.isFinite() && black.G2.isFinite());
+  EXPECT_EQ(black.G1[0], 0.0f);
+  EXPECT_EQ(black.G2[0], 0.0f);
+  EXPECT_FALSE(black.cut);
+  const TaylorFit lit = fitAxisWithRhoTest(Spectrum(0.0f), 1.0f, p, [](float D) { return Spectrum(D > 0.5f ? 1.0f : 0.0f); });
+  EXPECT_TRUE(lit.G1.isFinite() && lit.G2.isFinite());
+  EXPECT_TRUE(lit.cut);
+  EXPECT_LE(lit.length, 0.5f);
+}
