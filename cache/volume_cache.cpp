@@ -114,6 +114,106 @@ struct SourceSet {
   }
 };
 
+// Single scattering along the ray x + t w, t in [0, t_end) (t_end: first surface, or where the ray
+// leaves every medium): a light point c is drawn from x (core/light_sampler.h), the scattering
+// point by equiangular sampling about c (Kulla & Fajardo, "Importance sampling techniques for path
+// tracing in participating media", EGSR 2012), and light from that same point c is gathered there:
+//   L_ss = T(x, p) sigma_s(p) ph L_e |cos_c| / (r^2 p_A(c)) V T(p, c) / pdf(t),
+//   pdf(t) = D / ((th_b - th_a)(D^2 + (t - Delta)^2)),  Delta = (c - x).w,  D = |c - x - Delta w|,
+// so the 1/r^2 of the light cancels against pdf(t) (a point light: I(dir)/(r^2 pmf); a directional
+// light: t uniform on the segment). T deterministic (exp -opticalDepth). It is the light-sampling
+// side of the power-heuristic MIS with phase sampling (weight from the light sampler's solid-angle
+// pdf at p towards c; the emission that phase-sampled rays find keeps the complementary weight) and
+// replaces the light sample at the tracer's free-flight scattering events (same expectation): in
+// dense smoke the light scattered next to a luminaire (its glow, 1000x the fluence a record sees)
+// was reached by free flight with probability e^-tau and then weighed 1/d^2 — a heavy tail that
+// made FDS corridor records 0.02x to 100x off. The phase side keeps a (smaller) tail there: a
+// free-flight event that lands near a luminaire and hits it. Returns 0 (*p_out unset) if nothing
+// is sampled.
+Spectrum singleScatterEquiangular(const VolumePathTracer& vpt, const Vec3& x, const Vec3& w, float t_hit,
+                                  TrackingRng& rng, Vec3* p_out, uint64_t* rays) {
+  const Scene& scene = vpt.scene();
+  const MediaList& media = scene.media;
+  const LightSampler& L = vpt.lights();
+  if (media.empty() || L.empty()) return Spectrum(0.0f);
+  const float u0 = rng.uniform(), u1 = rng.uniform(), u2 = rng.uniform(), ut = rng.uniform();
+  const Ray ray{x, w, kInfinity};
+  float t_end = t_hit;
+  if (t_hit < 0) {
+    SurfaceHit h;
+    ++*rays;
+    t_end = vpt.tracer().intersect(ray, &h) ? h.t : kInfinity;
+  }
+  if (!std::isfinite(t_end)) {
+    t_end = 0;
+    for (const auto& m : media) {
+      float a, b;
+      if (m->bounds().intersect(ray, &a, &b)) t_end = std::max(t_end, b);
+    }
+  }
+  if (!(t_end > 0) || !std::isfinite(t_end)) return Spectrum(0.0f);
+  LightSample lc;
+  if (!L.sample(x, Vec3(0, 0, 0), u0, Vec2{u1, u2}, &lc)) return Spectrum(0.0f);
+  const Light& light = scene.lights[lc.light];
+  float t, pdf_t;
+  if (lc.infinite) {
+    t = ut * t_end;
+    pdf_t = 1.0f / t_end;
+  } else {
+    const Vec3 c = lc.target;
+    const float delta = dot(c - x, w);
+    const float D = std::max(length(c - x - w * delta), 1e-6f * t_end);
+    const float ta = std::atan2(-delta, D), tb = std::atan2(t_end - delta, D);
+    if (!(tb > ta)) return Spectrum(0.0f);
+    t = std::clamp(delta + D * std::tan(ta + ut * (tb - ta)), 0.0f, t_end);
+    pdf_t = D / ((tb - ta) * (D * D + (t - delta) * (t - delta)));
+  }
+  if (!(pdf_t > 0) || !std::isfinite(pdf_t)) return Spectrum(0.0f);
+  const Vec3 p = ray.at(t);
+  Spectrum ss(0.0f);
+  float g = 0;
+  for (const auto& m : media)
+    if (m->inside(p)) {
+      ss += m->properties(p, vpt.time()).sigma_s;
+      g = m->g();
+    }
+  if (ss.isBlack()) return Spectrum(0.0f);
+  Spectrum E;  // light arriving at p from the light point, without T and V
+  float pdf_light = 0;  // area lights: solid-angle pdf of light sampling at p towards c (MIS)
+  Vec3 wi, target;
+  if (lc.infinite) {
+    wi = lc.wi;
+    E = lc.E;
+    target = p + lc.wi * distance(x, lc.target);
+  } else {
+    target = lc.target;
+    const Vec3 d = target - p;
+    const float r2 = dot(d, d);
+    if (!(r2 > 1e-12f)) return Spectrum(0.0f);
+    const float r = std::sqrt(r2);
+    wi = d / r;
+    if (lc.delta) {
+      E = intensityToward(light, wi * -1.0f) * float(1.0 / (double(r2) * L.lightPmf(lc.light)));
+    } else {
+      // p_A from the sample's solid-angle pdf at x; the emitter normal faces x (x is lit by it)
+      const Vec3 n = emitterNormal(scene, light, lc.target, x);
+      const float cx = dot(n, lc.wi * -1.0f), cp = dot(n, wi * -1.0f);
+      if (!(cx > 0)) return Spectrum(0.0f);
+      if (cp <= 0 && !light.two_sided) return Spectrum(0.0f);
+      const float pdf_a = lc.pdf * cx / (lc.distance * lc.distance);
+      if (!(pdf_a > 0)) return Spectrum(0.0f);
+      E = light.spectrum * (std::fabs(cp) / (r2 * pdf_a));
+      pdf_light = pdf_a * r2 / std::max(std::fabs(cp), 1e-8f);
+    }
+  }
+  ++*rays;
+  if (!vpt.tracer().visible(p, target)) return Spectrum(0.0f);
+  const float ph = g == 0.0f ? kInv4Pi : henyeyGreenstein(dot(w, wi), g);
+  const float wl = pdf_light > 0 ? powerHeuristic(pdf_light, ph) : 1.0f;
+  *p_out = p;
+  return tauDet(media, x, p, vpt.time()) * ss * E * tauDet(media, p, target, vpt.time()) * (ph * wl / pdf_t);
+}
+
 }  // namespace
 
 // ------------------------------------------------------------------------------------------------
@@ -121,7 +221,7 @@ VolumePathTracer::VolumePathTracer(const Scene& scene, const RayTracer& tracer, 
     : scene_(scene), tracer_(tracer), lights_(scene), time_(time) {}
 
 Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, FirstEvent* first,
-                              uint64_t* rays) const {
+                              uint64_t* rays, bool skip_first_nee) const {
   const MediaList& media = scene_.media;
   Spectrum L(0.0f), beta(1.0f);
   if (first) first->kind = FirstEvent::None;
@@ -133,6 +233,12 @@ Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, Fi
     ++*rays;
     const float tmax = hit ? h.t : kInfinity;
     MediumEvent ev;
+    // The segment's single scattering by equiangular sampling (instead of a light sample at the
+    // free-flight event below); the first segment's is left to the caller when skip_first_nee.
+    if (!media.empty() && !(depth == 0 && skip_first_nee)) {
+      Vec3 p_ss;
+      L += beta * singleScatterEquiangular(*this, ray.o, ray.d, hit ? h.t : -1.0f, rng, &p_ss, rays);
+    }
     if (!media.empty()) {
       Spectrum Lm(0.0f);
       ev = sampleFreeFlight(media, ray, tmax, time_, rng, beta, Lm);
@@ -146,17 +252,6 @@ Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, Fi
         first->t = ev.t;
       }
       const float g = ev.medium ? ev.medium->g() : 0.0f;
-      LightSample ls;
-      if (lights_.sample(ev.p, Vec3(0, 0, 0), rng.uniform(), Vec2{rng.uniform(), rng.uniform()}, &ls)) {
-        ++*rays;
-        if (tracer_.visible(ev.p, ls.target)) {
-          const float ph = g == 0.0f ? kInv4Pi : henyeyGreenstein(dot(ray.d, ls.wi), g);
-          // power heuristic against phase sampling for area lights (a scattering vertex next to
-          // an emitter gives light sampling alone an infinite variance: 1/d^4 over the wall)
-          const float wl = ls.delta ? 1.0f : powerHeuristic(ls.pdf, ph);
-          L += beta * ls.E * transmittance(media, ev.p, ls.target, time_, rng) * (ph * wl);
-        }
-      }
       Vec3 w;
       if (g == 0.0f) {
         w = uniformSphere(rng.uniform(), rng.uniform());
@@ -174,7 +269,7 @@ Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, Fi
         first->n = n;
         first->t = h.t;
       }
-      if (h.light >= 0 && depth > 0 && phase_pdf > 0) {
+      if (h.light >= 0 && depth > 0 && phase_pdf > 0) {  // the phase-sampling side of the MIS
         const float pl = lights_.pdfSolidAngle(h.tri, h.t, std::fabs(dot(h.ng, ray.d)));
         L += beta * areaRadiance(scene_.lights[h.light], h.ng, ray.d * -1.0f) * powerHeuristic(phase_pdf, pl);
       }
@@ -194,7 +289,7 @@ Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, Fi
       if (lights_.sample(h.p, n, rng.uniform(), Vec2{rng.uniform(), rng.uniform()}, &ls)) {
         const Vec3 o = offsetRayOrigin(h.p, n);
         ++*rays;
-        if (tracer_.visible(o, ls.target)) L += beta * rho * ls.E * transmittance(media, o, ls.target, time_, rng) * kInvPi;
+        if (tracer_.visible(o, ls.target)) L += beta * rho * ls.E * tauDet(media, o, ls.target, time_) * kInvPi;
       }
       const Vec3 wl = sampleCosineHemisphere(Vec2{rng.uniform(), rng.uniform()});
       const Vec3 w = Frame::fromZ(n).fromLocal(wl);
@@ -339,13 +434,30 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
       const Vec3 w = uniformSphere((float(j) + rng.uniform()) / float(nz), (float(k) + rng.uniform()) / float(nphi));
       FirstEvent fe;
       TrackingRng prng(hashCombine(hashCombine(params_.seed, key), uint64_t(j * nphi + k)), 5);
-      const Spectrum L = vpt_.Li(Ray{x, w, kInfinity}, prng, false, &fe, rays);
-      if (!L.isFinite()) return false;
-      const float y = luminanceOf(L) * w4pi;
+      const Spectrum L = vpt_.Li(Ray{x, w, kInfinity}, prng, false, &fe, rays, /*skip_first_nee=*/true);
+      Vec3 p_ss;
+      const Spectrum Lss = singleScatterEquiangular(vpt_, x, w, -1.0f, prng, &p_ss, rays);
+      if (!L.isFinite() || !Lss.isFinite()) return false;
+      const float y = luminanceOf(L + Lss) * w4pi;
       lum_sum += y;
       lum_sq += double(y) * y;
       ++nsamp;
-      phi_ind += L * w4pi;
+      phi_ind += (L + Lss) * w4pi;
+      if (!Lss.isBlack()) {  // the single scattering: a volume-indirect source at its point
+        if (!params_.volume_source_gradients) {
+          set.frozen += Lss * w4pi;
+        } else {
+          EqSource e;
+          e.s.kind = VolumeSourceKind::VolumeIndirect;
+          e.s.pos = p_ss;
+          const Spectrum tau = tauDet(media, x, p_ss, time);
+          Spectrum I = Lss * (w4pi * lengthSquared(p_ss - x));
+          for (int b = 0; b < kSpectrumBands; ++b) I[b] = tau[b] > 1e-20f ? I[b] / tau[b] : 0.0f;
+          e.s.I = I;
+          e.tau_ref = tau;
+          set.src.push_back(e);
+        }
+      }
       if (fe.kind == FirstEvent::Surface) {
         // geometric axis limits: nearest axis of this direction
         int best = 0;

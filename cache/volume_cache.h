@@ -86,9 +86,12 @@ struct VolumeCacheStats {
 };
 
 // Stopgap volumetric path tracer (until core/volpath lands): spectral tracking free flight through
-// every medium, NEE (shadow ray + ratio-tracking transmittance) at surface and medium vertices
-// without MIS (emission is counted only when seen directly by the first segment and
-// `first_emission`), cosine-sampled Lambertian bounces, phase sampling, Russian roulette with no
+// every medium; light from the medium by one equiangular single-scattering sample per segment (MIS,
+// power heuristic, with the emission phase-sampled rays hit; volume_cache.cpp), NEE at surface
+// vertices without MIS (emission seen from a surface vertex is not counted; emission seen directly
+// by the first segment only with `first_emission`), shadow-ray transmittance deterministic
+// (exp -opticalDepth: ratio tracking with roulette made the NEE of dense smoke a heavy-tailed
+// 0-or-huge estimate), cosine-sampled Lambertian bounces, phase sampling, Russian roulette with no
 // maximum depth. Returns the radiance arriving at ray.o along -ray.d (ray.d unit).
 struct FirstEvent {
   enum Kind : uint8_t { None, Surface, Medium } kind = None;
@@ -101,7 +104,10 @@ struct FirstEvent {
 class VolumePathTracer {
  public:
   VolumePathTracer(const Scene& scene, const RayTracer& tracer, float time);
-  Spectrum Li(Ray ray, TrackingRng& rng, bool first_emission, FirstEvent* first, uint64_t* rays) const;
+  // skip_first_nee: no light sample at a scattering event of the first segment (the caller
+  // estimates that single scattering itself, singleScatterEquiangular in volume_cache.cpp).
+  Spectrum Li(Ray ray, TrackingRng& rng, bool first_emission, FirstEvent* first, uint64_t* rays,
+              bool skip_first_nee = false) const;
   const LightSampler& lights() const { return lights_; }
   const Scene& scene() const { return scene_; }
   const RayTracer& tracer() const { return tracer_; }
