@@ -722,21 +722,20 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
     }
   }
   const double mean_rec = records_.empty() ? 0.0 : phi_lum_sum_ / double(records_.size());
-  TrackingRng rng(hashCombine(params_.seed ^ 0x50524f4245ULL, key), 9);
   double total = 0, unc = 0;
   for (int j = 0; j < K; ++j) {
     if (w[j] <= 0) {
       c[j] = 0;
       continue;
     }
-    float I = 0;
+    // [choice] The importance of a step does not depend on whether records cover it (the probe,
+    // its own stream per step): with the records' interpolated fluence for covered steps, records
+    // held from other instants (spatio-temporal cache) could raise the uncovered share of a ray
+    // that was below chi and add a record on a re-run of the same study.
     Spectrum phi;
-    if (cov[j] && fluenceFrom(cand, pts[j], &phi))
-      I = luminanceOf(phi);
-    else {
-      cov[j] = 0;
-      I = std::max(float(luminanceOf(probe(pts[j], rng, rays))), float(0.1 * mean_rec));
-    }
+    if (cov[j] && !fluenceFrom(cand, pts[j], &phi)) cov[j] = 0;
+    TrackingRng prng(hashCombine(hashCombine(params_.seed ^ 0x50524f4245ULL, key), uint64_t(j)), 9);
+    const float I = std::max(float(luminanceOf(probe(pts[j], prng, rays))), float(0.1 * mean_rec));
     c[j] = w[j] * I;
     total += c[j];
     if (!cov[j]) unc += c[j];
