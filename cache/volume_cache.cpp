@@ -14,6 +14,10 @@ namespace smokevis {
 namespace {
 
 constexpr float kIndexGrow = 2.0f;  // index boxes cover the zones grown x2 (render's second try)
+// [choice] Camera-ray transmittance below which the medium is not looked at (placement and render):
+// what lies behind contributes at most 1e-6 x its in-scattered radiance. Dense smoke (FDS corridor,
+// sigma_t 8-10 /m) reaches it within 1.5 m of a 10 m segment.
+constexpr float kNegligibleT = 1e-6f;
 
 Bounds3 grownBox(const Bounds3& b, const Vec3& p, float g) {
   Bounds3 r;
@@ -684,10 +688,26 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
   SurfaceHit h;
   ++*rays;
   const float tmax = tracer_.intersect(ray, &h) ? h.t : kInfinity;
-  const Segment seg = mediumSegment(ray, tmax);
+  Segment seg = mediumSegment(ray, tmax);
   if (!seg.valid || !std::isfinite(seg.t1)) {
     *skipped = true;
     return false;
+  }
+  {
+    // The steps cover the part of the segment where the transmittance from the camera is above
+    // kNegligibleT (fine pre-march, steps r_min/2): 64 steps over the whole 10 m segment put 3 of
+    // them in the FDS corridor's visible first 0.5 m and importance was resolved on that coarse grid.
+    const float h = std::max(0.5f * rmin_, 1e-4f);
+    Spectrum Tp(1.0f);
+    for (float t = seg.t0; t < seg.t1; t += h) {
+      Spectrum ss, st;
+      coefficients(ray.at(std::min(t + 0.5f * h, seg.t1)), &ss, &st);
+      Tp *= exp(st * -std::min(h, seg.t1 - t));
+      if (Tp.maxValue() < kNegligibleT) {
+        seg.t1 = std::min(seg.t1, t + h);
+        break;
+      }
+    }
   }
   const int K = std::max(4, params_.fill_steps);
   const float dt = (seg.t1 - seg.t0) / float(K);
@@ -913,7 +933,7 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
               const Spectrum e = exp(stt * -dt);
               for (int b = 0; b < kSpectrumBands; ++b)
                 f[b] = stt[b] > 1e-12f ? (1.0f - e[b]) * ss[b] / stt[b] : ss[b] * dt;
-              if (!ss.isBlack()) {
+              if (!ss.isBlack() && T.maxValue() >= kNegligibleT) {
                 Spectrum phi;
                 bool relaxed = false;
                 ++points_n;
