@@ -68,8 +68,9 @@ struct VolumeCacheParams {
   enum class Zone : uint8_t { Adaptive, SphereMin, SphereHarmonic } zone = Zone::Adaptive;
   // [choice] volume-indirect sources (scattering events near x_R) are kept out of the gradients:
   // their point-source re-estimate tau(x_i,P)/tau(x_i,x_R) d^2/d'^2 is biased when P moves (convex
-  // in the displacement), -7% (first order) / -2.4% (second order) in the white furnace; their
-  // fluence is held at its value at x_R. true (default) = the slide's model (all three kinds), which
+  // in the displacement), -7% (first order) / -2.4% (second order; -3.0% since the equiangular
+  // records and the probe-weighted placement) in the white furnace; their fluence is held at its
+  // value at x_R. true (default) = the slide's model (all three kinds), which
 // is better where multiple scattering varies (the chi test's room: 4.9% vs 10% relRMSE at chi 3%).
   bool volume_source_gradients = true;
   float time = 0;
