@@ -1,7 +1,12 @@
 // Spatio-temporal cache benchmark (issue 8): on a smoke scene with >= 6 keyframes, the
 // spatio-temporal ARIC (`aric` in a study: build pass over all instants, then render from records)
 // against ARIC rebuilt at every frame (`aric-perframe`), both through the study-level entry points
-// of cache/render_methods.h.
+// of cache/render_methods.h. The spatio-temporal cache runs with both lifetime searches
+// (cache/temporal_record.h: grow from one step, shorten from K_max).
+// Default scene: the smoke corridor (scenes/smoke-corridor) with its layer descending over
+// `--keyframes` keyframes 0..120 s (interface 0.4 -> 1.4 m below the ceiling, linearly; written
+// with core/smoke_layer.h into a temporary folder, as `smokevis smoke-keyframes` does);
+// `--scene S` benchmarks another scene's own keyframes (e.g. scenes/fds-corridor/scene.json).
 //  * Cost: total time and records for a walking observer's sequence of N frames, and mean luminance
 //    relRMSE against converged path-traced reference frames at `--ref-frames` of them.
 //  * Flicker: temporal instability with a STATIC observer (so every pixel is a static region): the
@@ -10,8 +15,9 @@
 //    two reference renders with different seeds of one frame).
 //  * Adding one keyframe: a cache built over the first K-1 keyframes, the last keyframe appended
 //    (the daemon's case) and the instants after it built, against building everything afresh.
-// Usage: spatiotemporal_bench [--scene S] [--frames N] [--size W] [--spp N] [--ref-spp N]
-//                             [--ref-frames N] [--threads T] [--record-samples N]
+// Usage: spatiotemporal_bench [--scene S | --keyframes K] [--frames N] [--size W] [--spp N]
+//                             [--ref-spp N] [--ref-frames N] [--threads T] [--record-samples N]
+//                             [--skip-flicker 1] [--skip-append 1]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -26,6 +32,7 @@
 #include "core/geometry.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
+#include "core/smoke_layer.h"
 
 using namespace smokevis;
 
@@ -35,7 +42,7 @@ double now() { return std::chrono::duration<double>(std::chrono::steady_clock::n
 struct Sequence {
   std::vector<Image> frames;
   double seconds = 0, build_seconds = 0;
-  uint64_t records = 0;
+  uint64_t records = 0, volume_records = 0;
 };
 
 // Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2) (per-pixel
@@ -80,7 +87,8 @@ RenderSettings settingsAt(int spp, uint64_t seed, int threads, double t) {
 }
 
 Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<StudyInstant>& in, int spp,
-                        int threads, const CacheParams& p, CacheState* state) {
+                        int threads, CacheParams p, CacheState* state, bool grow = true) {
+  p.grow_lifetimes = grow;
   Sequence q;
   const double t0 = now();
   nlohmann::json summary;
@@ -91,7 +99,20 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
     q.frames.push_back(r.image);
   }
   q.seconds = now() - t0;
-  for (const auto& x : b) q.records += x.value("records_created", 0);
+  uint64_t surf = 0, vol = 0, evals = 0, cut_v = 0, cut_p = 0;
+  for (const auto& x : b) {
+    q.records += x.value("records_created", 0);
+    surf += x.value("surface_records_created", 0);
+    vol += x.value("volume_records_created", 0);
+    evals += x.value("evaluations", 0);
+    cut_v += x.value("lifetime_steps_cut_visibility", 0);
+    cut_p += x.value("lifetime_steps_cut_photometry", 0);
+  }
+  std::printf("  (spatio-temporal, lifetimes %s: %llu surface + %llu volume records, %.2f evaluations per record, "
+              "lifetime steps cut per record: %.2f by visibility, %.2f by photometry)\n",
+              grow ? "grown" : "shortened", (unsigned long long)surf, (unsigned long long)vol,
+              double(evals) / double(std::max<uint64_t>(1, surf + vol)), double(cut_v) / double(std::max<uint64_t>(1, surf + vol)),
+              double(cut_p) / double(std::max<uint64_t>(1, surf + vol)));
   return q;
 }
 
@@ -104,7 +125,10 @@ Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyIn
     const MethodResult r = renderWithMethod("aric", s, rt, i.camera, settingsAt(spp, 1, threads, i.time), p, state.get());
     q.frames.push_back(r.image);
     q.records += r.stats.value("records_created", 0);
+    q.volume_records += r.stats.value("volume_records_created", 0);
   }
+  std::printf("  (per-frame: %llu records, of which %llu volume)\n", (unsigned long long)q.records,
+              (unsigned long long)q.volume_records);
   q.seconds = now() - t0;
   return q;
 }
@@ -112,13 +136,42 @@ Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyIn
 Image reference(const Scene& s, const RayTracer& rt, const StudyInstant& i, int spp, uint64_t seed, int threads) {
   return renderWithMethod("pt", s, rt, i.camera, settingsAt(spp, seed, threads, i.time), CacheParams{}).image;
 }
+// The smoke corridor with its layer descending over k keyframes (see the header); returns the
+// scene file written into dir.
+std::string corridorWithKeyframes(int k, const std::string& dir) {
+  const std::string src = std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/smoke-corridor";
+  std::filesystem::create_directories(dir);
+  std::vector<float> times, depths;
+  for (int i = 0; i < k; ++i) {
+    const float u = k > 1 ? float(i) / float(k - 1) : 0.0f;
+    times.push_back(120.0f * u);
+    depths.push_back(0.4f + 1.0f * u);
+  }
+  SmokeLayerParams lp;  // the bundled scene's parameters (scenes/smoke-corridor/README.md)
+  lp.sigma_layer = 0.5f;
+  const auto files = writeSmokeKeyframes(lp, times, depths, dir);
+  std::ifstream in(src + "/scene.json");
+  nlohmann::json j = nlohmann::json::parse(in);
+  auto& ks = j["media"][0]["keyframes"];
+  ks = nlohmann::json::array();
+  for (const auto& f : files) ks.push_back({{"time", f.time}, {"vdb", f.path}, {"grid", "extinction"}});
+  const std::string out = dir + "/scene.json";
+  std::ofstream(out) << j.dump(1);
+  return out;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scene_path = std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/fds-corridor/scene.json";
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);  // progress visible when redirected to a file
+  std::string scene_path;
   int frames = 48, width = 64, spp = 2, ref_spp = 256, ref_frames = 6, threads = 0, record_samples = 128;
+  int keyframes = 7;
+  bool skip_flicker = false, skip_append = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_path = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--keyframes")) keyframes = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--skip-flicker")) skip_flicker = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--skip-append")) skip_append = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) width = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--spp")) spp = std::atoi(argv[i + 1]);
@@ -127,6 +180,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
   }
+  if (scene_path.empty())
+    scene_path = corridorWithKeyframes(
+        keyframes, (std::filesystem::temp_directory_path() / ("smokevis_st_bench_" + std::to_string(keyframes))).string());
   Scene s = loadScene(scene_path);
   s.camera.height = std::max(1, width * s.camera.height / std::max(1, s.camera.width));
   s.camera.width = width;
@@ -161,10 +217,11 @@ int main(int argc, char** argv) {
               ref_spp);
 
   // Cost on the walking sequence.
-  auto st_state = makeCacheState();
-  const Sequence w_st = spatioTemporal(s, rt, walk, spp, threads, p, st_state.get());
+  auto st_state = makeCacheState(), sh_state = makeCacheState();
+  const Sequence w_st = spatioTemporal(s, rt, walk, spp, threads, p, st_state.get(), true);
+  const Sequence w_sh = spatioTemporal(s, rt, walk, spp, threads, p, sh_state.get(), false);
   const Sequence w_pf = perFrame(s, rt, walk, spp, threads, p);
-  double err_st = 0, err_pf = 0;
+  double err_st = 0, err_sh = 0, err_pf = 0;
   const int nref = std::max(1, std::min(ref_frames, frames));
   double ref_seconds = 0;
   for (int j = 0; j < nref; ++j) {
@@ -173,18 +230,26 @@ int main(int argc, char** argv) {
     const Image ref = reference(s, rt, walk[size_t(k)], ref_spp, 1000 + uint64_t(k), threads);
     ref_seconds += now() - t0;
     err_st += relRmse(w_st.frames[size_t(k)], ref) / nref;
+    err_sh += relRmse(w_sh.frames[size_t(k)], ref) / nref;
     err_pf += relRmse(w_pf.frames[size_t(k)], ref) / nref;
   }
-  std::printf("\n## cost, walking observer\n| method | total time (s) | records created | mean relRMSE vs ref (%d frames) |\n"
-              "|---|---|---|---|\n", nref);
-  std::printf("| aric (spatio-temporal) | %.2f | %llu | %.4f |\n", w_st.seconds, (unsigned long long)w_st.records, err_st);
-  std::printf("| aric-perframe | %.2f | %llu | %.4f |\n", w_pf.seconds, (unsigned long long)w_pf.records, err_pf);
-  std::printf("speed-up (same run): %.2fx; reference frames: %.1f s each\n", w_pf.seconds / w_st.seconds,
-              ref_seconds / nref);
+  std::printf("\n## cost, walking observer\n| method | total time (s) | of which build (s) | records created | "
+              "mean relRMSE vs ref (%d frames) |\n|---|---|---|---|---|\n", nref);
+  std::printf("| aric (spatio-temporal, lifetimes grown) | %.2f | %.2f | %llu | %.4f |\n", w_st.seconds, w_st.build_seconds,
+              (unsigned long long)w_st.records, err_st);
+  std::printf("| aric (spatio-temporal, lifetimes shortened) | %.2f | %.2f | %llu | %.4f |\n", w_sh.seconds,
+              w_sh.build_seconds, (unsigned long long)w_sh.records, err_sh);
+  std::printf("| aric-perframe | %.2f | | %llu | %.4f |\n", w_pf.seconds, (unsigned long long)w_pf.records, err_pf);
+  std::printf("speed-up over per-frame (same run): grown %.2fx, shortened %.2fx; reference frames: %.1f s each\n",
+              w_pf.seconds / w_st.seconds, w_pf.seconds / w_sh.seconds, ref_seconds / nref);
+  std::fflush(stdout);
+  if (skip_flicker && skip_append) return 0;
 
   // Flicker on a static observer.
   auto still_state = makeCacheState();
-  const Sequence f_st = spatioTemporal(s, rt, still, spp, threads, p, still_state.get());
+  Sequence f_st;
+  if (!skip_flicker) {
+  f_st = spatioTemporal(s, rt, still, spp, threads, p, still_state.get());
   const Sequence f_pf = perFrame(s, rt, still, spp, threads, p);
   std::vector<Image> ref_seq;
   for (const auto& in : still) ref_seq.push_back(reference(s, rt, in, ref_spp, 7, threads));
@@ -199,11 +264,14 @@ int main(int argc, char** argv) {
               relRmse(ref_other, ref_seq[0]));
   std::printf("static sequence cost: spatio-temporal %.2f s (%llu records), per-frame %.2f s (%llu records)\n",
               f_st.seconds, (unsigned long long)f_st.records, f_pf.seconds, (unsigned long long)f_pf.records);
+  std::fflush(stdout);
+  }
 
   // Adding one keyframe to a built cache vs rebuilding: the scene without its last keyframe, the
   // instants up to the previous keyframe built, then the keyframe appended (as the daemon's
   // AddKeyframe does) and the instants after it built; against one fresh build of all instants.
-  {
+  if (!skip_append) {
+    if (skip_flicker) f_st = spatioTemporal(s, rt, still, spp, threads, p, still_state.get());
     const double t_last = keys.back(), t_prev = keys[keys.size() - 2];
     std::ifstream in(scene_path);
     nlohmann::json j = nlohmann::json::parse(in);

@@ -28,6 +28,7 @@ struct CacheParams {
   int record_samples = 256;      // hemisphere samples per record
   double a = 0.2;                // Ward's accuracy for MDIC/HMDIC
   double chi = 0.05;             // volume-record coverage tolerance
+  bool grow_lifetimes = true;    // spatio-temporal lifetimes searched up from one step (cache/temporal_record.h)
   std::string records_png;       // if set, write the record overlay image there
 };
 

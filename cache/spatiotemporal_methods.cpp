@@ -16,7 +16,7 @@ std::string temporalKey(const Scene& scene, const RayTracer& tracer, const Cache
   // Everything that shapes the records except the keyframes (the cache follows those itself).
   std::ostringstream o;
   o << "spatio-temporal " << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' '
-    << p.record_samples << ' ' << p.chi << ' ' << rs.seed << ' ' << rs.spp << ' ' << static_cast<const void*>(&scene)
+    << p.record_samples << ' ' << p.chi << ' ' << p.grow_lifetimes << ' ' << rs.seed << ' ' << rs.spp << ' ' << static_cast<const void*>(&scene)
     << ' ' << static_cast<const void*>(&tracer);
   return o.str();
 }
@@ -30,6 +30,7 @@ LifetimeParams lifetimeFor(const CacheParams& p) {
   LifetimeParams lp;
   lp.rho = p.rho;
   lp.extrapolate_fades = false;
+  lp.grow = p.grow_lifetimes;
   return lp;
 }
 }  // namespace

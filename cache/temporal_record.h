@@ -20,12 +20,22 @@
 // axis (core/media.h clamps), so the record stays fully valid there: w_f = 1 for t < T_0 when
 // n_s = 0, and for t > T_{N-1} when n_e = N-1 (an OPEN end, which a new keyframe may extend).
 //
-// Lifetime adaptation (METHOD 4.4), in this order:
-//  * visibility: from n_e = n_s + K_max, while the record is not (potentially) visible to the
-//    observer at T_e, n_e -= 1 (never below n_s + 1, the record is needed in [T_n, T_{n+1}));
-//  * photometry: with R_s, R_m, R_e evaluated, the model is compared with direct evaluations at
-//    `checks` instants strictly between the nodes (default 2: the quarter points); while one misses
-//    by more than rho (the caller's relative error, photometric), n_e -= 1 and R_m, R_e are redone.
+// Lifetime adaptation (METHOD 4.4): a lifetime [n_s, n_e] is ACCEPTED when
+//  * visibility: the record is (potentially) visible to the observer at T_e (not tested for the
+//    first step n_e = n_s + 1: the record is needed in [T_n, T_{n+1})), and
+//  * photometry: with R_s, R_m, R_e evaluated, the model matches direct evaluations at `checks`
+//    instants strictly between the nodes (default 2: the quarter points) within rho (the caller's
+//    relative error, photometric).
+// Two searches for the longest accepted lifetime up to K_max (LifetimeParams::grow):
+//  * shorten (the slides' wording): from n_e = n_s + K_max, n_e -= 1 while visibility, then
+//    photometry, fails. A record accepted at K_max costs 5 evaluations (R_s, R_m, R_e, two checks:
+//    all on keyframes), one cut to a single step 10.
+//  * grow: from n_e = n_s + 1, n_e += 1 while the longer lifetime is accepted (a failed step keeps
+//    the previous one). A single-step record costs 5 evaluations, one grown to K_max = 4 steps 10
+//    (the evaluations of shorter lifetimes are nodes and checks of longer ones; the caller's eval
+//    may memoise them). [choice] docs/method.md: which one a study uses.
+// Both give the same lifetime when acceptance is monotone in n_e (a lifetime accepted implies every
+// shorter one is).
 // A static time axis (N <= 1), or a record created at or after the last keyframe, gets ONE
 // primary record (R_m = R_e = R_s) and no adaptation: the plain cache at no extra cost.
 //
@@ -78,6 +88,7 @@ struct LifetimeParams {
   // "zones constantes"). [choice] docs/method.md: holding biases every hand-over by the lighting
   // change over one keyframe step.
   bool extrapolate_fades = true;
+  bool grow = false;   // search the lifetime upwards from one step (above) instead of down from K_max
 };
 
 struct TemporalRecordCost {
@@ -118,25 +129,73 @@ struct TemporalRecord {
 };
 
 namespace temporal_detail {
-// R_m, R_e for the current n_e; returns false if the photometric test fails.
+enum class ModelTest { passed, failed, untested };
+// R_m, R_e for the current n_e, and the photometric test.
 template <class P, class EvalFn, class ErrorFn>
-bool fillAndTest(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn& eval,
+ModelTest fillAndTest(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn& eval,
                  ErrorFn& error, TemporalRecordCost* cost) {
   r.t_e = axis[r.n_e];
   r.t_m = 0.5 * (r.t_s + r.t_e);
   r.r_m = eval(r.t_m);
   r.r_e = eval(r.t_e);
   if (cost) cost->evaluations += 2;
-  if (!lp.adapt_photometry) return true;
+  if (!lp.adapt_photometry) return ModelTest::passed;
+  // One step is the shortest lifetime, kept whatever the test says; the test then only decides
+  // whether the model may be continued into the fade zones. Without that, it is not run (untested:
+  // model_ok false, never continued; two evaluations saved per single-step record).
+  if (r.n_e == r.n_s + 1 && !lp.extrapolate_fades) return ModelTest::untested;
   const int m = lp.checks < 1 ? 1 : lp.checks;
   for (int j = 0; j < m; ++j) {
     const double t = r.t_s + (r.t_e - r.t_s) * (2.0 * j + 1.0) / (2.0 * m);
     if (t == r.t_m) continue;  // a node: exact by construction
     const P direct = eval(t);
     if (cost) ++cost->evaluations;
-    if (!(error(r.at(t), direct) <= lp.rho)) return false;
+    if (!(error(r.at(t), direct) <= lp.rho)) return ModelTest::failed;
   }
-  return true;
+  return ModelTest::passed;
+}
+}  // namespace temporal_detail
+
+namespace temporal_detail {
+// The steps (n_e, cap] a lifetime search did not grant, attributed as the shortening search
+// attributes them: those at the end the record is not visible at go to visibility (counted from
+// cap down to the first visible one), the rest to photometry.
+template <class P, class VisibleFn>
+void countNotGranted(const TimeAxis& axis, const TemporalRecord<P>& r, int cap, const LifetimeParams& lp,
+                     VisibleFn& visible, TemporalRecordCost* cost) {
+  if (!cost || cap <= r.n_e) return;
+  int invisible = 0;
+  if (lp.adapt_visibility)
+    for (int k = cap; k > r.n_e && !visible(r.r_s, axis[k]); --k) ++invisible;
+  cost->shortened_visibility += uint64_t(invisible);
+  cost->shortened_photometry += uint64_t(cap - r.n_e - invisible);
+}
+
+// Lengthens r one keyframe step at a time while the longer lifetime is accepted, up to K_max and
+// the last keyframe; a failed step keeps r and closes it (the steps not granted are counted by
+// countNotGranted). Returns the steps gained.
+template <class P, class EvalFn, class VisibleFn, class ErrorFn>
+int grow(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn& eval, VisibleFn& visible,
+         ErrorFn& error, TemporalRecordCost* cost) {
+  const int N = axis.size();
+  const int kmax = lp.max_steps < 1 ? 1 : lp.max_steps;
+  const int cap = r.n_s + kmax < N - 1 ? r.n_s + kmax : N - 1;
+  int gained = 0;
+  while (r.n_e < cap) {
+    TemporalRecord<P> trial = r;
+    ++trial.n_e;
+    if ((lp.adapt_visibility && !visible(r.r_s, axis[trial.n_e])) ||
+        fillAndTest(axis, trial, lp, eval, error, cost) == ModelTest::failed) {
+      countNotGranted(axis, r, cap, lp, visible, cost);
+      r.open = false;
+      break;
+    }
+    trial.model_ok = trial.n_e > trial.n_s + 1 || lp.extrapolate_fades;  // false: a single step, untested
+    r = trial;
+    ++gained;
+  }
+  r.open = r.open && r.n_e >= N - 1 && r.n_e - r.n_s < kmax;
+  return gained;
 }
 }  // namespace temporal_detail
 
@@ -162,6 +221,19 @@ TemporalRecord<P> createTemporalRecord(const TimeAxis& axis, int n_s, double t_s
     r.open = true;
     return r;
   }
+  if (lp.grow) {
+    r.n_e = r.n_s + 1;
+    r.open = true;
+    const auto test = temporal_detail::fillAndTest(axis, r, lp, eval, error, cost);
+    r.model_ok = test == temporal_detail::ModelTest::passed;
+    if (test != temporal_detail::ModelTest::failed) {
+      temporal_detail::grow(axis, r, lp, eval, visible, error, cost);
+    } else {
+      temporal_detail::countNotGranted(axis, r, r.n_s + kmax < N - 1 ? r.n_s + kmax : N - 1, lp, visible, cost);
+      r.open = false;
+    }
+    return r;
+  }
   r.n_e = r.n_s + kmax;
   r.open = r.n_s + kmax > N - 1;  // clipped by the last known keyframe
   if (r.n_e > N - 1) r.n_e = N - 1;
@@ -172,7 +244,7 @@ TemporalRecord<P> createTemporalRecord(const TimeAxis& axis, int n_s, double t_s
       if (cost) ++cost->shortened_visibility;
     }
   for (;;) {
-    r.model_ok = temporal_detail::fillAndTest(axis, r, lp, eval, error, cost);
+    r.model_ok = temporal_detail::fillAndTest(axis, r, lp, eval, error, cost) == temporal_detail::ModelTest::passed;
     if (r.model_ok || r.n_e <= r.n_s + 1) break;
     --r.n_e;
     r.open = false;
@@ -188,30 +260,8 @@ TemporalRecord<P> createTemporalRecord(const TimeAxis& axis, int n_s, double t_s
 template <class P, class EvalFn, class VisibleFn, class ErrorFn>
 int extendTemporalRecord(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn&& eval,
                          VisibleFn&& visible, ErrorFn&& error, TemporalRecordCost* cost = nullptr) {
-  const int N = axis.size();
-  const int kmax = lp.max_steps < 1 ? 1 : lp.max_steps;
-  int gained = 0;
   if (!r.open) return 0;
-  while (r.n_e < N - 1) {
-    if (r.n_e - r.n_s >= kmax) break;
-    TemporalRecord<P> trial = r;
-    ++trial.n_e;
-    if (lp.adapt_visibility && !visible(r.r_s, axis[trial.n_e])) {
-      if (cost) ++cost->shortened_visibility;
-      r.open = false;
-      break;
-    }
-    if (!temporal_detail::fillAndTest(axis, trial, lp, eval, error, cost)) {
-      if (cost) ++cost->shortened_photometry;
-      r.open = false;
-      break;
-    }
-    trial.model_ok = true;
-    r = trial;
-    ++gained;
-  }
-  r.open = r.open && r.n_e >= N - 1 && r.n_e - r.n_s < kmax;
-  return gained;
+  return temporal_detail::grow(axis, r, lp, eval, visible, error, cost);
 }
 
 }  // namespace smokevis

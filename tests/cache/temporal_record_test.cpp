@@ -5,7 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "cache/temporal_volume_record.h"
 #include "core/error.h"
@@ -104,10 +106,35 @@ TEST(TemporalRecord, FadeHandsOverBetweenRecordsWithoutJumps) {
   EXPECT_NEAR(prev, b, 1e-9);
 }
 
-TEST(TemporalRecord, ExactForAQuantityQuadraticInTime) {
+// Both lifetime searches (cache/temporal_record.h): shortening from K_max and growing from one step.
+class LifetimeSearch : public ::testing::TestWithParam<bool> {
+ protected:
+  LifetimeParams params() const {
+    LifetimeParams lp;
+    lp.grow = GetParam();
+    return lp;
+  }
+};
+INSTANTIATE_TEST_SUITE_P(TemporalRecord, LifetimeSearch, ::testing::Values(false, true),
+                         [](const ::testing::TestParamInfo<bool>& i) { return i.param ? "grow" : "shorten"; });
+
+// Counts the distinct instants evaluated (the caller memoises repeated ones, as the cache does).
+template <class F>
+struct CountingEval {
+  F f;
+  std::vector<double>* seen;
+  auto operator()(double t) const {
+    if (std::find(seen->begin(), seen->end(), t) == seen->end()) seen->push_back(t);
+    return f(t);
+  }
+};
+
+TEST_P(LifetimeSearch, ExactForAQuantityQuadraticInTime) {
   const TimeAxis ax({0, 1, 2, 3, 4, 5, 6});
-  auto eval = [](double t) { return ScalarPayload{5.0 + 2.0 * t - 0.3 * t * t}; };
-  LifetimeParams lp;
+  auto f = [](double t) { return ScalarPayload{5.0 + 2.0 * t - 0.3 * t * t}; };
+  std::vector<double> seen;
+  CountingEval<decltype(f)> eval{f, &seen};
+  LifetimeParams lp = params();
   lp.max_steps = 4;
   lp.rho = 1e-6;
   TemporalRecordCost cost;
@@ -115,11 +142,58 @@ TEST(TemporalRecord, ExactForAQuantityQuadraticInTime) {
   EXPECT_EQ(r.n_s, 1);
   EXPECT_EQ(r.n_e, 5);  // never shortened: the model is exact
   EXPECT_FALSE(r.open);
-  EXPECT_EQ(cost.evaluations, 5u);  // R_s, R_m, R_e and two checks
-  for (double t = 1.0; t <= 5.0; t += 0.05) EXPECT_NEAR(r.at(t).v, eval(t).v, 1e-9);
+  EXPECT_EQ(cost.shortened_photometry, 0u);
+  // Shorten: R_s, R_m, R_e and two checks, all on keyframes. Grow: 5 for the first step, then per
+  // step the new R_e and one new check (+ nothing at the 4th: its check points are known) = 10.
+  EXPECT_EQ(seen.size(), GetParam() ? 10u : 5u);
+  for (double t = 1.0; t <= 5.0; t += 0.05) EXPECT_NEAR(r.at(t).v, f(t).v, 1e-9);
   // Constant outside the lifetime.
-  EXPECT_EQ(r.at(0.2).v, eval(1.0).v);
-  EXPECT_EQ(r.at(5.8).v, eval(5.0).v);
+  EXPECT_EQ(r.at(0.2).v, f(1.0).v);
+  EXPECT_EQ(r.at(5.8).v, f(5.0).v);
+}
+
+TEST(TemporalRecord, GrowingIsCheaperForShortLifetimes) {
+  // A quantity the quadratic model follows over one keyframe step (error 5.5 % at the quarter
+  // points) but not over two or more (16 %, 42 %, 150 %): both searches keep one step, growing
+  // evaluates fewer distinct instants (shortening tries 4, 3 and 2 steps first).
+  const TimeAxis ax({0, 1, 2, 3, 4, 5, 6});
+  auto f = [](double t) { return ScalarPayload{2.0 + std::sin(2.2 * t)}; };
+  size_t distinct[2] = {0, 0};
+  for (int grow = 0; grow < 2; ++grow) {
+    std::vector<double> seen;
+    CountingEval<decltype(f)> eval{f, &seen};
+    LifetimeParams lp;
+    lp.grow = grow == 1;
+    lp.max_steps = 4;
+    lp.rho = 0.08;
+    TemporalRecordCost cost;
+    const auto r = createTemporalRecord<ScalarPayload>(ax, 1, 0.0, lp, eval, always, relErr, &cost);
+    EXPECT_EQ(r.n_e, 2) << grow;
+    EXPECT_TRUE(r.model_ok);
+    EXPECT_EQ(cost.shortened_photometry, 3u) << grow;  // the three steps up to K_max not granted
+    distinct[grow] = seen.size();
+  }
+  EXPECT_LT(distinct[1], distinct[0]);
+}
+
+TEST_P(LifetimeSearch, ASingleStepNeedsNoChecksWhenFadesHold) {
+  // In studies the fade zones hold R_start / R_end (extrapolate_fades false): a record that can
+  // only live one step (the next keyframe is the last) is R_s, R_m, R_e, with no photometric check.
+  const TimeAxis ax({0, 1, 2, 3});
+  auto f = [](double t) { return ScalarPayload{1.0 + t * t * t}; };
+  LifetimeParams lp = params();
+  lp.extrapolate_fades = false;
+  TemporalRecordCost cost;
+  const auto r = createTemporalRecord<ScalarPayload>(ax, 2, 0.0, lp, f, always, relErr, &cost);
+  EXPECT_EQ(r.n_e, 3);
+  EXPECT_EQ(cost.evaluations, 3u);
+  EXPECT_FALSE(r.model_ok);  // untested: never continued past its nodes
+  EXPECT_EQ(r.at(3.5).v, f(3.0).v);
+  // A record that may live longer is still tested at every longer lifetime.
+  TemporalRecordCost c2;
+  const auto r2 = createTemporalRecord<ScalarPayload>(ax, 0, 0.0, lp, f, always, relErr, &c2);
+  EXPECT_GT(c2.evaluations, 3u);
+  EXPECT_GE(r2.n_e, 1);
 }
 
 // Point light of intensity I at distance d in smoke whose extinction at the keyframes varies
@@ -177,9 +251,9 @@ TEST(TemporalRecord, QuadraticSmokeWithinOnePercentInsideTheLifetime) {
   }
 }
 
-TEST(TemporalRecord, VisibilityShortensRecordsBehindTheObserver) {
+TEST_P(LifetimeSearch, VisibilityShortensRecordsBehindTheObserver) {
   const TimeAxis ax({0, 1, 2, 3, 4, 5, 6, 7, 8});
-  LifetimeParams lp;
+  LifetimeParams lp = params();
   lp.max_steps = 5;
   auto eval = [](double) { return ScalarPayload{1.0}; };
   // The record is visible until the observer walks past it at t = 2.5.
@@ -194,9 +268,9 @@ TEST(TemporalRecord, VisibilityShortensRecordsBehindTheObserver) {
   EXPECT_EQ((createTemporalRecord<ScalarPayload>(ax, 0, 0.0, lp, eval, always, relErr).n_e), 5);
 }
 
-TEST(TemporalRecord, PhotometryShortensAcrossALightSwitchingOn) {
+TEST_P(LifetimeSearch, PhotometryShortensAcrossALightSwitchingOn) {
   const TimeAxis ax({0, 1, 2, 3, 4, 5, 6, 7, 8});
-  LifetimeParams lp;
+  LifetimeParams lp = params();
   lp.max_steps = 4;
   lp.rho = 0.05;
   // A lamp switches on between T_2 and T_3 (ramp over [2.4, 2.6]) and doubles the irradiance.
@@ -230,9 +304,9 @@ TEST(TemporalRecord, StaticAxisGivesOnePrimaryRecord) {
   EXPECT_EQ(r1.fade(TimeAxis({5.0}), -10.0), 1.0);
 }
 
-TEST(TemporalRecord, ExtensionByANewKeyframe) {
+TEST_P(LifetimeSearch, ExtensionByANewKeyframe) {
   TimeAxis ax({0, 1, 2});
-  LifetimeParams lp;
+  LifetimeParams lp = params();
   lp.max_steps = 4;
   lp.rho = 1e-6;
   auto eval = [](double t) { return ScalarPayload{1.0 + 0.5 * t + 0.1 * t * t}; };
