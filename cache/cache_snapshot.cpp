@@ -18,7 +18,7 @@ static_assert(sizeof(AricRecord) == 5504, "AricRecord changed: update its fields
 static_assert(sizeof(VolumeRecord) == 6168, "VolumeRecord changed: update its fields() in cache/record_codec.h");
 static_assert(sizeof(VolumeCacheParams) == 72, "VolumeCacheParams changed: update the aric.volume codec");
 static_assert(sizeof(LifetimeParams) == 24, "LifetimeParams changed: update the aric.spatiotemporal codec");
-static_assert(sizeof(CacheParams) == 88, "CacheParams changed: update the aric.spatiotemporal codec");
+static_assert(sizeof(CacheParams) == 96, "CacheParams changed: update the aric.spatiotemporal codec");
 static_assert(sizeof(RenderSettings) == 24, "RenderSettings changed: update the aric.spatiotemporal codec");
 
 std::string addressOf(const void* p) {
@@ -166,6 +166,7 @@ struct SpatioTemporalAricCodec {
     io.field(p.record_samples);
     io.field(p.a);
     io.field(p.chi);
+    io.field(p.grow_lifetimes);
     io.field(p.records_png);
     io.field(rs.spp);
     io.field(rs.seed);
@@ -174,7 +175,7 @@ struct SpatioTemporalAricCodec {
     io.field(lp.max_steps);
     io.field(lp.rho);
     io.field(lp.checks);
-    for (auto* b : {&lp.adapt_visibility, &lp.adapt_photometry, &lp.extrapolate_fades}) io.field(*b);
+    for (auto* b : {&lp.adapt_visibility, &lp.adapt_photometry, &lp.extrapolate_fades, &lp.grow}) io.field(*b);
   }
 
   static void write(RecordWriter& w, const SpatioTemporalAric& c) {

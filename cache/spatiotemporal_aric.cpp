@@ -60,6 +60,7 @@ MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations) {
   return MemoEval<P, Eval>(std::move(e), evaluations);
 }
 
+constexpr int kMaxBuildPasses = 4;  // fill passes per instant (build(): until nothing is created)
 constexpr float kFrustumMargin = 0.25f;  // "potentially" visible: a quarter image beyond the border
 constexpr uint64_t kSurfaceStream = 0x5354415249430000ull, kVolumeStream = 0x5354564f4c000000ull;
 }  // namespace
@@ -234,116 +235,130 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   const double t = in.time;
   const int n_s = axis_.segmentOf(t);
   uint64_t rays = 0, evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
-
-  // Surface: where does the view need a record that no fully valid one provides?
-  std::unique_ptr<AricCache> fill = surfaceAt(t, true);
-  const size_t held_s = fill->records().size();
-  AricCreateStats cs;
-  RenderSettings rs = rs_;
-  rs.time = float(t);
-  fill->fillFromCamera(scene_, tracer_, in.camera, arena, &cs);
-  fill->fillFromRenderSamples(scene_, tracer_, in.camera, rs, arena, &cs);
-  rays += cs.rays;
-  const auto& placed = fill->records();
-  const size_t new_s = placed.size() - held_s;
-  std::vector<TemporalRecord<AricRecord>> made_s(new_s);
-  std::vector<TemporalRecordCost> cost_s(new_s);
-  std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0);
-  const uint64_t first_s = next_key_;
-  next_key_ += new_s;
-  std::vector<float> floor_s(new_s, 0);
-  arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, new_s), [&](const tbb::blocked_range<size_t>& rg) {
-      for (size_t j = rg.begin(); j != rg.end(); ++j) {
-        const AricRecord& P = placed[held_s + j];
-        const float dist = length(P.p - in.camera.position);
-        const float floor =
-            std::min(std::max(as_.rmin, as_.pixel_floor * pixelFootprint(in.camera, dist)), as_.rmax);
-        floor_s[j] = floor;
-        const uint64_t key = hashCombine(kSurfaceStream, first_s + j);
-        made_s[j] = createTemporalRecord<AricRecord>(
-            axis_, n_s, t, lp_,
-            memoEval<AricRecord>([&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); }, &evals_s[j]),
-            [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
-            [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
-      }
-    });
-  });
-  uint64_t created_s = 0;
-  for (size_t j = 0; j < new_s; ++j) {
-    rays += rays_s[j];
-    evaluations += evals_s[j];
-    short_vis += cost_s[j].shortened_visibility;
-    short_photo += cost_s[j].shortened_photometry;
-    auto& r = made_s[j];
-    if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
-      ++rejected;
-      continue;
-    }
-    // Extensions re-evaluate the record with the same streams and floor.
-    r.id = uint32_t(surf_.size());
-    surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
-    surf_.push_back(std::move(r));
-    ++created_s;
-  }
-  fill.reset();
-
-  // Volume: the chi test along the instant's camera rays, over the fully valid volume records.
-  uint64_t held_v = 0, created_v = 0;
-  if (has_media_) {
-    std::unique_ptr<VolumeCache> vfill = volumeAt(t, true);
-    held_v = vfill->records().size();
-    VolumeCacheStats vst;
-    vfill->fill(in.camera, arena, &vst);
-    rays += vst.rays;
-    const auto& vplaced = vfill->records();
-    const size_t new_v = vplaced.size() - held_v;
-    std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
-    std::vector<TemporalRecordCost> cost_v(new_v);
-    std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
-    const uint64_t first_v = next_key_;
-    next_key_ += new_v;
+  uint64_t reused_s = 0, reused_v = 0, total_s = 0, total_v = 0, fill_nonfinite = 0;
+  // The fills place records with the zones of the values THEY computed; the records created there
+  // have their own (R_s, other streams), a little different, so a second fill over them can find a
+  // few holes (~15 % more records at an instant). Passes repeat until the view is covered by the
+  // temporal records themselves, so building an instant again creates nothing.
+  int pass = 0;
+  for (; pass < kMaxBuildPasses; ++pass) {
+    // Surface: where does the view need a record that no fully valid one provides?
+    std::unique_ptr<AricCache> fill = surfaceAt(t, true);
+    const size_t held_s = fill->records().size();
+    if (pass == 0) reused_s = held_s;
+    RenderSettings rs = rs_;
+    rs.time = float(t);
+    AricCreateStats cs;
+    fill->fillFromCamera(scene_, tracer_, in.camera, arena, &cs);
+    fill->fillFromRenderSamples(scene_, tracer_, in.camera, rs, arena, &cs);
+    rays += cs.rays;
+    fill_nonfinite += cs.nonfinite;
+    const auto& placed = fill->records();
+    const size_t new_s = placed.size() - held_s;
+    std::vector<TemporalRecord<AricRecord>> made_s(new_s);
+    std::vector<TemporalRecordCost> cost_s(new_s);
+    std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0);
+    const uint64_t first_s = next_key_;
+    next_key_ += new_s;
+    std::vector<float> floor_s(new_s, 0);
     arena.execute([&] {
-      tbb::parallel_for(tbb::blocked_range<size_t>(0, new_v), [&](const tbb::blocked_range<size_t>& rg) {
+      tbb::parallel_for(tbb::blocked_range<size_t>(0, new_s), [&](const tbb::blocked_range<size_t>& rg) {
         for (size_t j = rg.begin(); j != rg.end(); ++j) {
-          const Vec3 x = vplaced[held_v + j].p;
-          const uint64_t key = hashCombine(kVolumeStream, first_v + j);
-          made_v[j] = createTemporalRecord<VolumeRecord>(
+          const AricRecord& P = placed[held_s + j];
+          const float dist = length(P.p - in.camera.position);
+          const float floor =
+              std::min(std::max(as_.rmin, as_.pixel_floor * pixelFootprint(in.camera, dist)), as_.rmax);
+          floor_s[j] = floor;
+          const uint64_t key = hashCombine(kSurfaceStream, first_s + j);
+          made_s[j] = createTemporalRecord<AricRecord>(
               axis_, n_s, t, lp_,
-              memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]),
-              [&](const VolumeRecord& r, double tt) { return volumeVisible(r, tt); },
-              [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); }, &cost_v[j]);
+              memoEval<AricRecord>([&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); }, &evals_s[j]),
+              [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
+              [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
         }
       });
     });
-    for (size_t j = 0; j < new_v; ++j) {
-      rays += rays_v[j];
-      evaluations += evals_v[j];
-      short_vis += cost_v[j].shortened_visibility;
-      short_photo += cost_v[j].shortened_photometry;
-      auto& r = made_v[j];
+    uint64_t created_s = 0;
+    for (size_t j = 0; j < new_s; ++j) {
+      rays += rays_s[j];
+      evaluations += evals_s[j];
+      short_vis += cost_s[j].shortened_visibility;
+      short_photo += cost_s[j].shortened_photometry;
+      auto& r = made_s[j];
       if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
         ++rejected;
         continue;
       }
-      r.id = uint32_t(vol_.size());
-      vol_key_.push_back(hashCombine(kVolumeStream, first_v + j));
-      vol_.push_back(std::move(r));
-      ++created_v;
+      // Extensions re-evaluate the record with the same streams and floor.
+      r.id = uint32_t(surf_.size());
+      surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
+      surf_.push_back(std::move(r));
+      ++created_s;
     }
+    fill.reset();
+
+    // Volume: the chi test along the instant's camera rays, over the fully valid volume records.
+    uint64_t created_v = 0;
+    if (has_media_) {
+      std::unique_ptr<VolumeCache> vfill = volumeAt(t, true);
+      const uint64_t held_v = vfill->records().size();
+      if (pass == 0) reused_v = held_v;
+      VolumeCacheStats vst;
+      vfill->fill(in.camera, arena, &vst);
+      rays += vst.rays;
+      const auto& vplaced = vfill->records();
+      const size_t new_v = vplaced.size() - held_v;
+      std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
+      std::vector<TemporalRecordCost> cost_v(new_v);
+      std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
+      const uint64_t first_v = next_key_;
+      next_key_ += new_v;
+      arena.execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, new_v), [&](const tbb::blocked_range<size_t>& rg) {
+          for (size_t j = rg.begin(); j != rg.end(); ++j) {
+            const Vec3 x = vplaced[held_v + j].p;
+            const uint64_t key = hashCombine(kVolumeStream, first_v + j);
+            made_v[j] = createTemporalRecord<VolumeRecord>(
+                axis_, n_s, t, lp_,
+                memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]),
+                [&](const VolumeRecord& r, double tt) { return volumeVisible(r, tt); },
+                [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); }, &cost_v[j]);
+          }
+        });
+      });
+      for (size_t j = 0; j < new_v; ++j) {
+        rays += rays_v[j];
+        evaluations += evals_v[j];
+        short_vis += cost_v[j].shortened_visibility;
+        short_photo += cost_v[j].shortened_photometry;
+        auto& r = made_v[j];
+        if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
+          ++rejected;
+          continue;
+        }
+        r.id = uint32_t(vol_.size());
+        vol_key_.push_back(hashCombine(kVolumeStream, first_v + j));
+        vol_.push_back(std::move(r));
+        ++created_v;
+      }
+    }
+    total_s += created_s;
+    total_v += created_v;
+    if (created_s + created_v == 0) break;
   }
   return {{"time", t},
-          {"records_created", created_s + created_v},
-          {"records_reused", held_s + held_v},
-          {"surface_records_created", created_s},
-          {"volume_records_created", created_v},
-          {"surface_records_held", held_s},
-          {"volume_records_held", held_v},
+          {"records_created", total_s + total_v},
+          {"records_reused", reused_s + reused_v},
+          {"surface_records_created", total_s},
+          {"volume_records_created", total_v},
+          {"surface_records_held", reused_s},
+          {"volume_records_held", reused_v},
           {"evaluations", evaluations},
           {"lifetime_steps_cut_visibility", short_vis},
           {"lifetime_steps_cut_photometry", short_photo},
           {"build_rays", rays},
-          {"nonfinite_rejected", rejected + cs.nonfinite},
+          {"build_passes", pass + (pass < kMaxBuildPasses ? 1 : 0)},
+          {"nonfinite_rejected", rejected + fill_nonfinite},
           {"build_seconds", since(t0)}};
 }
 

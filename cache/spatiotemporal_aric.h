@@ -16,7 +16,9 @@
 //    it; the camera at T is that of the study instant nearest T) and to photometry (shortened while
 //    the quadratic model misses a direct evaluation at the quarter points by more than rho). Records
 //    are created in the fills' deterministic order, their primary records evaluated in parallel with
-//    streams keyed by their id: the same records for any thread count. [choice] docs/method.md: the
+//    streams keyed by their id: the same records for any thread count. The fills then run again
+//    over the new records (whose zones differ a little from those of the values the fill computed)
+//    until a pass creates nothing (at most 4), so building an instant again creates no record. [choice] docs/method.md: the
 //    plain fills decide WHERE a record is needed (the seed's placement criteria, unchanged); the
 //    value the fill computed at t is only used for that decision.
 //  * render(instant t): every record alive at t (w_f > 0), formed at t (quadratic model, continued

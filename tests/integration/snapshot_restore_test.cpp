@@ -102,14 +102,14 @@ TEST(DaemonSnapshot, RestoredAfterARestartTheSameStudyReusesEveryRecordAndGivesT
     created_restored += m.at("records_created").get<int>();
     reused_restored += m.at("records_reused").get<int>();
   }
-  // Most of the work is reused. (Not none created: the temporal cache's second pass over an instant
-  // places a few records again, in memory too — the fill tests coverage with the records' own
-  // values, not the values its first placement computed; cache/spatiotemporal_aric.h.)
-  EXPECT_LT(created_restored * 4, created_first) << "the restored cache was rebuilt rather than reused";
-  EXPECT_GT(reused_restored, 2 * created_restored);
-  // Pixel-identical to the frames of the daemon that kept its cache; and to the first run's where the
-  // in-memory second pass created nothing either.
+  // Nothing is created again: the temporal cache's build repeats its fill passes at an instant until
+  // its own records cover the view (cache/spatiotemporal_aric.cpp), so the same study over the same
+  // keyframes finds everything it needs — in memory and after a restore alike.
+  EXPECT_GT(created_first, 0);
+  EXPECT_EQ(created_restored, 0) << "the restored cache was rebuilt rather than reused";
+  EXPECT_GT(reused_restored, 0);
+  // Pixel-identical to the frames of the daemon that kept its cache, and to the first run's.
   expectSameImages(t.path / "kept", t.path / "restored");
-  if (created_restored == 0) expectSameImages(t.path / "first", t.path / "restored");
+  expectSameImages(t.path / "first", t.path / "restored");
   EXPECT_EQ(d.terminate(), 0);
 }
