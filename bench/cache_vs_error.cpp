@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cache/render_methods.h"
+#include "core/image_compare.h"
 #include "core/film.h"
 #include "core/geometry.h"
 #include "core/scene_loader.h"
@@ -64,16 +65,10 @@ Scene spotScene(int size) {
   return s;
 }
 
-double relRmse(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) {
-    const double y = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
-    num += (y - r) * (y - r);
-    den += r * r;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
+// Luminance relRMSE, sqrt(sum (a - r)^2 / sum r^2) (core/image_compare.h).
+double relRmse(const Image& a, const Image& ref) { return luminanceRelRMSE(a, ref); }
 
+// The same over the pixels not in `skip`.
 double relRmseMasked(const Image& a, const Image& ref, const std::vector<uint8_t>& skip) {
   double num = 0, den = 0;
   for (size_t i = 0; i < a.pixels.size(); ++i) {

@@ -30,6 +30,7 @@
 
 #include "cache/render_methods.h"
 #include "core/geometry.h"
+#include "core/image_compare.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
 #include "core/smoke_layer.h"
@@ -45,17 +46,10 @@ struct Sequence {
   uint64_t records = 0, volume_records = 0;
 };
 
-// Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2) (per-pixel
-// relative errors are undefined on the black pixels of a smoke-filled view).
-double relRmse(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < ref.pixels.size(); ++i) {
-    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
-    num += (ya - yr) * (ya - yr);
-    den += yr * yr;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
+// Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2)
+// (core/image_compare.h; per-pixel relative errors are undefined on the black pixels of a
+// smoke-filled view).
+double relRmse(const Image& a, const Image& ref) { return luminanceRelRMSE(a, ref); }
 
 double meanY(const Image& img) {
   double s = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/film.h"
+#include "core/image_compare.h"
 #include "core/spectrum.h"
 
 namespace smokevis::testing {
@@ -15,15 +16,7 @@ inline double meanLuminance(const Image& img) {
 }
 
 // Luminance relRMSE normalised by the reference's energy, sqrt(sum (a - r)^2 / sum r^2) (defined on
-// black reference pixels, unlike a per-pixel relative error).
-inline double relRmseLuminance(const Image& a, const Image& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < ref.pixels.size(); ++i) {
-    const double ya = photometric(a.pixels[i]), yr = photometric(ref.pixels[i]);
-    num += (ya - yr) * (ya - yr);
-    den += yr * yr;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
+// black reference pixels, unlike a per-pixel relative error): core/image_compare.h's.
+inline double relRmseLuminance(const Image& a, const Image& ref) { return luminanceRelRMSE(a, ref); }
 
 }  // namespace smokevis::testing
