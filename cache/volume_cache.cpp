@@ -75,13 +75,33 @@ struct EqSource {
 // (times the geometric 1/d^2 change).
 constexpr float kMaxTauRatio = 4.0f;
 
+// [choice] docs/method.md "near field": volume-indirect sources within h of P count as a uniform
+// emitting ball of radius h around P (weight 3 (1 - e^{-sigma h}) / (sigma h^3) instead of
+// tau(x_i,P)/|x_i - P|^2, with the same kMaxTauRatio bound), h = kNearFieldSpacing x the mean
+// spacing of the record's first scattering events near P (computeRecord). The point-source
+// re-estimate is unbiased but of infinite variance there (the integral of 1/|x_i - P|^4 over the
+// sources near P diverges): its typical value, the one the axis fit sees, is 5-8 % low (the
+// mean right) 0.5 m away in the white furnace. The ball's variance is finite and its expectation exact for an
+// emission linear over the ball.
+constexpr float kNearFieldSpacing = 1.0f;
+
 struct SourceSet {
   std::vector<EqSource> src;
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
+  // h > 0: the near-field radius for volume-indirect sources, sigma the extinction at P.
   Spectrum evaluate(const Scene& scene, const RayTracer& tracer, const MediaList& media, float time, const Vec3& P,
-                    uint64_t* rays) const {
+                    uint64_t* rays, float h = 0, float sigma = 0) const {
     Spectrum phi = frozen;
+    const float sh = sigma * h;
+    const float k_near = h > 0 ? (sh > 1e-4f ? 3.0f * -std::expm1(-sh) / (sh * h * h) : 3.0f / (h * h)) : 0.0f;
     for (const EqSource& e : src) {
+      if (h > 0 && e.s.kind == VolumeSourceKind::VolumeIndirect && lengthSquared(e.s.pos - P) < h * h) {
+        Spectrum t(1.0f);  // the ball's attenuation is in k_near; the ratio bound below holds here too
+        if (!e.tau_ref.isBlack())
+          for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, kMaxTauRatio * e.tau_ref[b]);
+        phi += e.s.I * t * k_near;
+        continue;
+      }
       if (e.s.directional) {
         const Vec3 far = P + e.s.pos * e.far;
         if (e.visibility) {
@@ -546,11 +566,27 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
   const float sig0 = luminanceOf(st0) / std::max(luminanceOf(Spectrum(1.0f)), 1e-30f);
   (void)sig0;
   const float ynorm = 1.0f / luminanceOf(Spectrum(1.0f));
+  // The re-estimate at P (docs/method.md "near field"): first scattering events of the n sphere
+  // directions lie near P with density n sigma_t(P) tau(x_R, P) / (4 pi |P - x_R|^2); h is their
+  // spacing, at most |P - x_R| and one mean free path 1/sigma_t(P) (the scale on which the emission
+  // of the medium varies; P in clear air: no near field).
+  auto reestimate = [&](const Vec3& P) {
+    const float D = distance(P, x);
+    float h = 0, sig = 0;
+    if (D > 0) {
+      Spectrum ss, st;
+      coefficients(P, &ss, &st);
+      sig = luminanceOf(st) * ynorm;
+      const float dens = float(n) * sig * luminanceOf(tauDet(media, x, P, time)) * ynorm / (4.0f * kPi * D * D);
+      if (sig > 0) h = std::min({D, 1.0f / sig, dens > 0 ? kNearFieldSpacing * std::cbrt(1.0f / dens) : D});
+    }
+    return set.evaluate(scene_, tracer_, media, time, P, rays, h, sig);
+  };
   for (int a = 0; a < kVolumeAxes; ++a) {
     const Vec3 ax = volumeAxis(a);
     const float L0 = params_.zone == VolumeCacheParams::Zone::Adaptive ? init[a] : sphere_r;
     const VolumeAxisFit f = fitVolumeAxis(
-        R.phi, L0, fp, [&](float D) { return set.evaluate(scene_, tracer_, media, time, x + ax * D, rays); },
+        R.phi, L0, fp, [&](float D) { return reestimate(x + ax * D); },
         [&](float D) {
           Spectrum ss, st;
           coefficients(x + ax * D, &ss, &st);

@@ -18,7 +18,8 @@
 //    (that is the direct part); the first event of the path (a surface hit, or a scattering event in
 //    the medium found by spectral tracking) becomes an isotropic source of intensity
 //    I = (4pi/N) L d^2 / tau(x_R, x_i), so that at x_R it reproduces the estimator exactly and at P
-//    it is attenuated by tau(x_i, P).
+//    it is attenuated by tau(x_i, P); volume-indirect sources within h of P (the spacing of the
+//    scattering events there, <= |P - x_R|, <= 1/sigma_t(P)) count as a uniform ball of radius h.
 // V_Tr = V tau at P: V by a shadow ray for the direct sources ([choice] frozen visibility for the
 // indirect ones, as the surface ARIC's unimportant sources), tau = exp(-opticalDepth) (deterministic).
 //
@@ -66,12 +67,10 @@ struct VolumeCacheParams {
   int max_rounds = 24;            // placement rounds per batch (records a ray can add)
   float render_step = -1;         // ray-marching step when rendering (m); < 0: extent / 200
   enum class Zone : uint8_t { Adaptive, SphereMin, SphereHarmonic } zone = Zone::Adaptive;
-  // [choice] volume-indirect sources (scattering events near x_R) are kept out of the gradients:
-  // their point-source re-estimate tau(x_i,P)/tau(x_i,x_R) d^2/d'^2 is biased when P moves (convex
-  // in the displacement), -7% (first order) / -2.4% (second order; -3.0% since the equiangular
-  // records and the probe-weighted placement) in the white furnace; their fluence is held at its
-  // value at x_R. true (default) = the slide's model (all three kinds), which
-// is better where multiple scattering varies (the chi test's room: 4.9% vs 10% relRMSE at chi 3%).
+  // Volume-indirect sources (scattering events) in the gradients. true (default) = the slide's
+  // model (all three kinds; those near P re-estimated as a uniform ball, docs/method.md "near
+  // field"): white furnace -0.8%, chi test's room 4.7% relRMSE at chi 3%. false: their fluence is
+  // held at its value at x_R (furnace -1.2%, chi room 6.3%).
   bool volume_source_gradients = true;
   float time = 0;
   uint64_t seed = 0;

@@ -22,9 +22,10 @@
 namespace smokevis {
 namespace {
 using testing::meanLuminance;
-// Measured (16x12, 2 spp, 64 sphere samples per record; pt 16384 spp): 35 volume records, mean
-// ratio 1.28, quadrant relRMSE 0.50, 45 % of the looked-up march points without a record (they
-// count as 0). The pt itself: its image mean scatters by ~13 % at this budget (7 seeds at 32x24 x
+// Measured (16x12, 2 spp, 64 sphere samples per record; pt 16384 spp): 24 volume records, mean
+// ratio 1.10, quadrant relRMSE 0.31, 47 % of the looked-up march points without a record (they
+// count as 0); the mean ratio is mostly record noise: 0.35-2.1 over cache seeds 0-5
+// (docs/method.md "near field"). The pt itself: its image mean scatters by ~13 % at this budget (7 seeds at 32x24 x
 // 4096 spp), and a pool of 44k spp at 32x24 puts ARIC's mean at 0.7-1.0x depending on the seed (the
 // records miss part of the luminaires' glow: docs/method.md). The bounds leave that margin.
 constexpr double kMaxMiss = 0.6, kMeanTol = 0.45, kQuadrantTol = 0.75;

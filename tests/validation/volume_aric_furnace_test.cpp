@@ -9,8 +9,8 @@
 namespace smokevis {
 namespace {
 
-// Mean pixel luminance within `tol` of L_e.
-void furnace(bool volume_source_gradients, double tol) {
+// Mean pixel luminance within `tol` of L_e (cache seed `seed`).
+void furnace(bool volume_source_gradients, double tol, uint64_t seed = 0) {
   Scene sc = testing::furnaceBox(2.0f, 1.0f, 10.0, 12);
   RayTracer tracer(sc);
   VolumeCacheParams p;
@@ -18,6 +18,7 @@ void furnace(bool volume_source_gradients, double tol) {
   p.direct_samples = 256;
   p.fill_stride = 2;
   p.volume_source_gradients = volume_source_gradients;
+  p.seed = seed;
   VolumeCache cache(sc, tracer, p);
   tbb::task_arena arena(2);
   VolumeCacheStats st;
@@ -50,11 +51,17 @@ void furnace(bool volume_source_gradients, double tol) {
   EXPECT_LT(double(st.render_misses), 0.01 * double(st.render_points));
 }
 
-// Volume-indirect sources frozen in the gradients: within 2%.
+// Volume-indirect sources frozen in the gradients: within 2% (measured -1.2%).
 TEST(VolumeAricValidation, WhiteFurnaceFrozenVolumeSourcesWithin2Percent) { furnace(false, 0.02); }
-// The slide's model (all three source kinds in the gradients, the default): its point-source
-// re-estimate of the in-medium field is biased when P moves (docs/method.md): measured -2.4%.
-TEST(VolumeAricValidation, WhiteFurnaceAllSourcesWithin3Percent) { furnace(true, 0.03); }
+// The default model (all three source kinds in the gradients, volume-indirect sources near P as a
+// uniform ball, docs/method.md "near field"): within 2% for three cache seeds (measured -0.8%,
+// -1.0%, -0.7%; -3.0%, -0.7%, -2.5% with point sources only).
+TEST(VolumeAricValidation, WhiteFurnaceAllSourcesWithin2Percent) {
+  for (uint64_t seed : {0, 1, 2}) {
+    SCOPED_TRACE(seed);
+    furnace(true, 0.02, seed);
+  }
+}
 
 }  // namespace
 }  // namespace smokevis

@@ -16,7 +16,8 @@ namespace {
 using testing::meanLuminance;
 using testing::relRmseLuminance;
 constexpr int kRefSpp = 2048;
-// Measured (16x16, 4 spp vs 2048 spp): mean +2.9% (the volume records' bias, docs/method.md), relRMSE 7.2%
+// Measured (16x16, 4 spp vs 2048 spp): mean +0.2%, relRMSE 6.7% (+3.4%, 7.8% before the volume
+// records' near field, docs/method.md)
 // (pt noise included).
 constexpr double kMeanTol = 0.05, kRmseTol = 0.10;
 
