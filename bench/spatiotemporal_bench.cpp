@@ -17,12 +17,14 @@
 //    (the daemon's case) and the instants after it built, against building everything afresh.
 // Usage: spatiotemporal_bench [--scene S | --keyframes K] [--frames N] [--size W] [--spp N]
 //                             [--ref-spp N] [--ref-frames N] [--threads T] [--record-samples N]
-//                             [--skip-flicker 1] [--skip-append 1]
+//                             [--skip-flicker 1] [--skip-append 1] [--skip-shortened 1]
+// (--skip-shortened: the walking sequence with the grown lifetimes only; its row repeats them)
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -39,10 +41,13 @@ using namespace smokevis;
 
 namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+// Process CPU time over all threads (s): on a shared machine the wall times of two methods run one
+// after the other see different loads; their CPU times do not (much).
+double cpuNow() { return double(std::clock()) / double(CLOCKS_PER_SEC); }
 
 struct Sequence {
   std::vector<Image> frames;
-  double seconds = 0, build_seconds = 0;
+  double seconds = 0, build_seconds = 0, cpu_seconds = 0;
   uint64_t records = 0, volume_records = 0;
 };
 
@@ -84,7 +89,7 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
                         int threads, CacheParams p, CacheState* state, bool grow = true) {
   p.grow_lifetimes = grow;
   Sequence q;
-  const double t0 = now();
+  const double t0 = now(), c0 = cpuNow();
   nlohmann::json summary;
   const auto b = buildSpatioTemporal(s, rt, in, settingsAt(spp, 1, threads, 0), p, state, {}, &summary);
   q.build_seconds = now() - t0;
@@ -93,6 +98,7 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
     q.frames.push_back(r.image);
   }
   q.seconds = now() - t0;
+  q.cpu_seconds = cpuNow() - c0;
   uint64_t surf = 0, vol = 0, evals = 0, cut_v = 0, cut_p = 0;
   for (const auto& x : b) {
     q.records += x.value("records_created", 0);
@@ -113,7 +119,7 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
 Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyInstant>& in, int spp, int threads,
                   const CacheParams& p) {
   Sequence q;
-  const double t0 = now();
+  const double t0 = now(), c0 = cpuNow();
   for (const auto& i : in) {
     auto state = makeCacheState();
     const MethodResult r = renderWithMethod("aric", s, rt, i.camera, settingsAt(spp, 1, threads, i.time), p, state.get());
@@ -124,6 +130,7 @@ Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyIn
   std::printf("  (per-frame: %llu records, of which %llu volume)\n", (unsigned long long)q.records,
               (unsigned long long)q.volume_records);
   q.seconds = now() - t0;
+  q.cpu_seconds = cpuNow() - c0;
   return q;
 }
 
@@ -160,12 +167,13 @@ int main(int argc, char** argv) {
   std::string scene_path;
   int frames = 48, width = 64, spp = 2, ref_spp = 256, ref_frames = 6, threads = 0, record_samples = 128;
   int keyframes = 7;
-  bool skip_flicker = false, skip_append = false;
+  bool skip_flicker = false, skip_append = false, skip_shortened = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--scene")) scene_path = argv[i + 1];
     else if (!std::strcmp(argv[i], "--keyframes")) keyframes = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--skip-flicker")) skip_flicker = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--skip-append")) skip_append = std::atoi(argv[i + 1]) != 0;
+    else if (!std::strcmp(argv[i], "--skip-shortened")) skip_shortened = std::atoi(argv[i + 1]) != 0;
     else if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--size")) width = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--spp")) spp = std::atoi(argv[i + 1]);
@@ -213,7 +221,7 @@ int main(int argc, char** argv) {
   // Cost on the walking sequence.
   auto st_state = makeCacheState(), sh_state = makeCacheState();
   const Sequence w_st = spatioTemporal(s, rt, walk, spp, threads, p, st_state.get(), true);
-  const Sequence w_sh = spatioTemporal(s, rt, walk, spp, threads, p, sh_state.get(), false);
+  const Sequence w_sh = skip_shortened ? w_st : spatioTemporal(s, rt, walk, spp, threads, p, sh_state.get(), false);
   const Sequence w_pf = perFrame(s, rt, walk, spp, threads, p);
   double err_st = 0, err_sh = 0, err_pf = 0;
   const int nref = std::max(1, std::min(ref_frames, frames));
@@ -227,15 +235,18 @@ int main(int argc, char** argv) {
     err_sh += relRmse(w_sh.frames[size_t(k)], ref) / nref;
     err_pf += relRmse(w_pf.frames[size_t(k)], ref) / nref;
   }
-  std::printf("\n## cost, walking observer\n| method | total time (s) | of which build (s) | records created | "
-              "mean relRMSE vs ref (%d frames) |\n|---|---|---|---|---|\n", nref);
-  std::printf("| aric (spatio-temporal, lifetimes grown) | %.2f | %.2f | %llu | %.4f |\n", w_st.seconds, w_st.build_seconds,
-              (unsigned long long)w_st.records, err_st);
-  std::printf("| aric (spatio-temporal, lifetimes shortened) | %.2f | %.2f | %llu | %.4f |\n", w_sh.seconds,
-              w_sh.build_seconds, (unsigned long long)w_sh.records, err_sh);
-  std::printf("| aric-perframe | %.2f | | %llu | %.4f |\n", w_pf.seconds, (unsigned long long)w_pf.records, err_pf);
-  std::printf("speed-up over per-frame (same run): grown %.2fx, shortened %.2fx; reference frames: %.1f s each\n",
-              w_pf.seconds / w_st.seconds, w_pf.seconds / w_sh.seconds, ref_seconds / nref);
+  std::printf("\n## cost, walking observer\n| method | total time (s) | of which build (s) | CPU time (s) | records created | "
+              "mean relRMSE vs ref (%d frames) |\n|---|---|---|---|---|---|\n", nref);
+  std::printf("| aric (spatio-temporal, lifetimes grown) | %.2f | %.2f | %.2f | %llu | %.4f |\n", w_st.seconds,
+              w_st.build_seconds, w_st.cpu_seconds, (unsigned long long)w_st.records, err_st);
+  std::printf("| aric (spatio-temporal, lifetimes shortened) | %.2f | %.2f | %.2f | %llu | %.4f |\n", w_sh.seconds,
+              w_sh.build_seconds, w_sh.cpu_seconds, (unsigned long long)w_sh.records, err_sh);
+  std::printf("| aric-perframe | %.2f | | %.2f | %llu | %.4f |\n", w_pf.seconds, w_pf.cpu_seconds,
+              (unsigned long long)w_pf.records, err_pf);
+  std::printf("speed-up over per-frame (same run): grown %.2fx, shortened %.2fx (CPU time: %.2fx, %.2fx); "
+              "reference frames: %.1f s each\n",
+              w_pf.seconds / w_st.seconds, w_pf.seconds / w_sh.seconds, w_pf.cpu_seconds / w_st.cpu_seconds,
+              w_pf.cpu_seconds / w_sh.cpu_seconds, ref_seconds / nref);
   std::fflush(stdout);
   if (skip_flicker && skip_append) return 0;
 

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <type_traits>
 #include <utility>
 
@@ -48,6 +49,11 @@ class MemoEval {
     ++*n_;
     memo_.emplace_back(t, e_(t));
     return memo_.back().second;
+  }
+  // An evaluation at t made elsewhere (the fill's R_start): counted, returned as eval(t) would be.
+  void seed(double t, P p) {
+    ++*n_;
+    memo_.emplace_back(t, std::move(p));
   }
 
  private:
@@ -303,6 +309,19 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
       std::unique_ptr<VolumeCache> vfill = volumeAt(t, true);
       const uint64_t held_v = vfill->records().size();
       if (pass == 0) reused_v = held_v;
+      // The fill evaluates the records it places as their R_start (at T_s, with the record's own
+      // streams), which the temporal record then keeps: one evaluation per record saved (the fill's
+      // record was computed at t and then discarded). Coverage within the fill is decided with the
+      // zones at T_s; the next pass checks the view against the records at t.
+      const int n_axis = axis_.size();
+      const double t_start = n_axis == 0 ? t : axis_[std::clamp(n_s, 0, n_axis - 1)];
+      uint64_t tbits = 0;
+      std::memcpy(&tbits, &t, sizeof(tbits));
+      const uint64_t salt = hashCombine(hashCombine(kVolumeStream, tbits), uint64_t(pass));
+      vfill->setRecordMaker([&](const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* r) {
+        *out = evalVolume(x, hashCombine(salt, key), t_start, r);
+        return out->isFinite();
+      });
       VolumeCacheStats vst;
       vfill->fill(in.camera, arena, &vst);
       rays += vst.rays;
@@ -311,16 +330,20 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
       std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
       std::vector<TemporalRecordCost> cost_v(new_v);
       std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
-      const uint64_t first_v = next_key_;
-      next_key_ += new_v;
+      std::vector<uint64_t> keys_v(new_v, 0);
+      next_key_ += new_v;  // (volume keys come from the fill now; kept so surface keys do not move)
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, new_v), [&](const tbb::blocked_range<size_t>& rg) {
           for (size_t j = rg.begin(); j != rg.end(); ++j) {
-            const Vec3 x = vplaced[held_v + j].p;
-            const uint64_t key = hashCombine(kVolumeStream, first_v + j);
+            VolumeRecord r_start = vplaced[held_v + j];
+            r_start.id = 0;
+            const Vec3 x = r_start.p;
+            const uint64_t key = hashCombine(salt, vfill->recordKey(held_v + j));
+            keys_v[j] = key;
+            auto eval = memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]);
+            eval.seed(t_start, std::move(r_start));
             made_v[j] = createTemporalRecord<VolumeRecord>(
-                axis_, n_s, t, lp_,
-                memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]),
+                axis_, n_s, t, lp_, std::move(eval),
                 [&](const VolumeRecord& r, double tt) { return volumeVisible(r, tt); },
                 [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); }, &cost_v[j]);
           }
@@ -337,7 +360,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           continue;
         }
         r.id = uint32_t(vol_.size());
-        vol_key_.push_back(hashCombine(kVolumeStream, first_v + j));
+        vol_key_.push_back(keys_v[j]);
         vol_.push_back(std::move(r));
         ++created_v;
       }

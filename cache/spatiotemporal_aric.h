@@ -20,7 +20,8 @@
 //    over the new records (whose zones differ a little from those of the values the fill computed)
 //    until a pass creates nothing (at most 4), so building an instant again creates no record. [choice] docs/method.md: the
 //    plain fills decide WHERE a record is needed (the seed's placement criteria, unchanged); the
-//    value the fill computed at t is only used for that decision.
+//    surface fill's value at t is only used for that decision, the volume fill evaluates its
+//    records as their R_start (T_s, the record's streams), which the temporal record keeps.
 //  * render(instant t): every record alive at t (w_f > 0), formed at t (quadratic model, continued
 //    into the fade zones), with weight factor w_f, and the image is rendered from records only
 //    exactly as the plain volume ARIC render does (cache/volume_methods.cpp).

@@ -602,8 +602,9 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
   return true;
 }
 
-void VolumeCache::insert(VolumeRecord r) {
+void VolumeCache::insert(VolumeRecord r, uint64_t key) {
   r.id = uint32_t(records_.size());
+  keys_.push_back(key);
   const Bounds3 b = r.bounds();
   boxes_.push_back(b);
   index_.insert(r.id, grownBox(b, r.p, kIndexGrow));
@@ -884,7 +885,8 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
       arena.execute([&] {
         tbb::parallel_for(size_t(0), todo.size(), [&](size_t j) {
           uint64_t r = 0;
-          ok[j] = computeRecord(pos[todo[j]], hashCombine(round_key, batch[todo[j]]), &recs[j], &r) ? 1 : 0;
+          const uint64_t key = hashCombine(round_key, batch[todo[j]]);
+          ok[j] = (maker_ ? maker_(pos[todo[j]], key, &recs[j], &r) : computeRecord(pos[todo[j]], key, &recs[j], &r)) ? 1 : 0;
           rays += r;
         });
       });
@@ -902,7 +904,7 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
           Spectrum wv;
           covered = volumeContribution(records_[q], recs[j].p, &w, &wv);
         }
-        if (!covered) insert(recs[j]);
+        if (!covered) insert(recs[j], hashCombine(round_key, batch[todo[j]]));
       }
     }
   }

@@ -144,13 +144,21 @@ class VolumeCache {
   bool computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays) const;
   // Interpolated fluence at p from the records (false if no zone covers p).
   bool fluence(const Vec3& p, Spectrum* phi) const;
-  void insert(VolumeRecord r);
+  void insert(VolumeRecord r, uint64_t key = 0);
   const std::vector<VolumeRecord>& records() const { return records_; }
+  // The evaluation fill() computes its records with (default: computeRecord at params.time, the
+  // streams of `key`). The spatio-temporal cache evaluates its R_start there, so that the fill's
+  // evaluation is the record's instead of one more. Deterministic in (x, key) as computeRecord.
+  using RecordMaker = std::function<bool(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays)>;
+  void setRecordMaker(RecordMaker m) { maker_ = std::move(m); }
+  // The stream key record i was computed with by fill() (insert()'s key; 0 by default).
+  uint64_t recordKey(size_t i) const { return keys_[i]; }
   const VolumeCacheParams& params() const { return params_; }
   // sigma_s and sigma_t of all media at p.
   void coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma_t) const;
   size_t memoryBytes() const {
-    return records_.capacity() * VolumeRecord::bytes() + boxes_.capacity() * sizeof(Bounds3) + index_.memoryBytes();
+    return records_.capacity() * VolumeRecord::bytes() + keys_.capacity() * sizeof(uint64_t) +
+           boxes_.capacity() * sizeof(Bounds3) + index_.memoryBytes();
   }
 
  private:
@@ -172,6 +180,8 @@ class VolumeCache {
   VolumePathTracer vpt_;
   float rmin_ = 0, rmax_ = 0, extent_ = 1;
   std::vector<VolumeRecord> records_;
+  std::vector<uint64_t> keys_;   // each record's stream key (recordKey)
+  RecordMaker maker_;
   std::vector<Bounds3> boxes_;   // each record's zone box (exact)
   // Octree over the zone boxes grown x kIndexGrow around x_R (the render's relaxed second try), so
   // point and ray-segment queries do not scan every record.

@@ -1,6 +1,7 @@
 #include "core/media.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <mutex>
 
@@ -227,14 +228,98 @@ void Medium::validateGrid(const MediumKeyframe& kf) {
   if (!g.transform().isLinear()) throw InputError(file, where, "only linear (affine) grid transforms are supported");
 }
 
+// A keyframe's voxel values on the index box that holds every non-zero value (leaf nodes and
+// non-zero tiles); outside it the tree gives the background, 0 (validateGrid).
+struct Medium::DenseVoxels {
+  int lo[3] = {0, 0, 0}, n[3] = {0, 0, 0};
+  std::vector<float> v;  // x-major: ((i * n[1]) + j) * n[2] + k
+  float at(int i, int j, int k) const {
+    i -= lo[0], j -= lo[1], k -= lo[2];
+    if (unsigned(i) >= unsigned(n[0]) || unsigned(j) >= unsigned(n[1]) || unsigned(k) >= unsigned(n[2])) return 0.0f;
+    return v[(size_t(i) * size_t(n[1]) + size_t(j)) * size_t(n[2]) + size_t(k)];
+  }
+  // openvdb::tools::BoxSampler::sample(tree, ijk) on the copy: the same eight values, the same
+  // interpolation.
+  float sample(const openvdb::Vec3d& ip) const {
+    const openvdb::Vec3i c = openvdb::tools::local_util::floorVec3(ip);
+    const openvdb::Vec3d uvw = ip - c;
+    float data[2][2][2];
+    const int i = c[0] - lo[0], j = c[1] - lo[1], k = c[2] - lo[2];
+    if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n[0] && j + 1 < n[1] && k + 1 < n[2]) {
+      const size_t sj = size_t(n[2]), si = size_t(n[1]) * sj;
+      const float* p = v.data() + size_t(i) * si + size_t(j) * sj + size_t(k);
+      data[0][0][0] = p[0], data[0][0][1] = p[1], data[0][1][0] = p[sj], data[0][1][1] = p[sj + 1];
+      p += si;
+      data[1][0][0] = p[0], data[1][0][1] = p[1], data[1][1][0] = p[sj], data[1][1][1] = p[sj + 1];
+    } else {
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          for (int d = 0; d < 2; ++d) data[a][b][d] = at(c[0] + a, c[1] + b, c[2] + d);
+    }
+    return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
+  }
+  // The same trilinear interpolation in float (opticalDepth's march).
+  float sampleFast(double x, double y, double z) const {
+    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    const float u = float(x - fx), w = float(y - fy), s = float(z - fz);
+    const int i = int(fx) - lo[0], j = int(fy) - lo[1], k = int(fz) - lo[2];
+    float c[8];
+    if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n[0] && j + 1 < n[1] && k + 1 < n[2]) {
+      const size_t sj = size_t(n[2]), si = size_t(n[1]) * sj;
+      const float* p = v.data() + size_t(i) * si + size_t(j) * sj + size_t(k);
+      c[0] = p[0], c[1] = p[1], c[2] = p[sj], c[3] = p[sj + 1];
+      p += si;
+      c[4] = p[0], c[5] = p[1], c[6] = p[sj], c[7] = p[sj + 1];
+    } else {
+      for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+          for (int d = 0; d < 2; ++d) c[a * 4 + b * 2 + d] = at(int(fx) + a, int(fy) + b, int(fz) + d);
+    }
+    auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
+    return lerp(lerp(lerp(c[0], c[1], s), lerp(c[2], c[3], s), w), lerp(lerp(c[4], c[5], s), lerp(c[6], c[7], s), w), u);
+  }
+};
+
+namespace {
+constexpr size_t kMaxDenseVoxels = size_t(1) << 24;  // 64 MB a keyframe; larger grids keep the tree walk
+}  // namespace
+
+std::shared_ptr<const Medium::DenseVoxels> Medium::makeDense(const openvdb::FloatGrid& grid) {
+  using Tree = openvdb::FloatGrid::TreeType;
+  const Tree& tree = grid.tree();
+  openvdb::CoordBBox box;
+  tree.evalLeafBoundingBox(box);
+  auto it = tree.cbeginValueAll();
+  it.setMaxDepth(Tree::ValueAllCIter::LEAF_DEPTH - 1);  // tiles only
+  for (; it; ++it)
+    if (*it != 0.0f) box.expand(it.getBoundingBox());
+  if (box.empty()) return nullptr;
+  const openvdb::Coord dim = box.dim();
+  if (size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()) > kMaxDenseVoxels) return nullptr;
+  auto d = std::make_shared<Medium::DenseVoxels>();
+  for (int a = 0; a < 3; ++a) d->lo[a] = box.min()[a], d->n[a] = dim[a];
+  d->v.resize(size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()));
+  openvdb::FloatGrid::ConstUnsafeAccessor acc(tree);
+  size_t q = 0;
+  for (int i = box.min().x(); i <= box.max().x(); ++i)
+    for (int j = box.min().y(); j <= box.max().y(); ++j)
+      for (int k = box.min().z(); k <= box.max().z(); ++k) d->v[q++] = acc.getValue(openvdb::Coord(i, j, k));
+  return d;
+}
+
 void Medium::addKeyframe(MediumKeyframe kf) {
   validateGrid(kf);
   auto it = std::lower_bound(keyframes_.begin(), keyframes_.end(), kf.time,
                              [](const MediumKeyframe& a, float t) { return a.time < t; });
-  if (it != keyframes_.end() && it->time == kf.time)
+  const size_t at = size_t(it - keyframes_.begin());
+  auto dense = makeDense(*kf.grid);
+  if (it != keyframes_.end() && it->time == kf.time) {
     *it = std::move(kf);
-  else
+    dense_[at] = std::move(dense);
+  } else {
     keyframes_.insert(it, std::move(kf));
+    dense_.insert(dense_.begin() + std::ptrdiff_t(at), std::move(dense));
+  }
   rebuildMajorant();
 }
 
@@ -359,8 +444,14 @@ int Medium::regionIntervals(const Ray& ray, float tmax, float* t0, float* t1) co
 DensityLookup::DensityLookup(const Medium& medium, float time) : medium_(&medium) {
   if (!medium.keyframes_.empty()) {
     medium.keyframeBlend(time, &i0_, &i1_, &w_);
-    if (w_ < 1.0f) a0_.emplace(medium.keyframes_[i0_].grid->tree());
-    if (w_ > 0.0f) a1_.emplace(medium.keyframes_[i1_].grid->tree());
+    if (w_ < 1.0f) {
+      d0_ = medium.dense_[size_t(i0_)].get();
+      if (!d0_) a0_.emplace(medium.keyframes_[i0_].grid->tree());
+    }
+    if (w_ > 0.0f) {
+      d1_ = medium.dense_[size_t(i1_)].get();
+      if (!d1_) a1_.emplace(medium.keyframes_[i1_].grid->tree());
+    }
   }
   if (medium.emission_kind_ == Medium::EmissionKind::TemperatureGrid) temp_.emplace(medium.temperature_.grid->tree());
 }
@@ -371,15 +462,52 @@ float DensityLookup::referenceExtinction(const Vec3& p) {
   if (!m.bounds_.contains(p)) return 0.0f;
   const openvdb::Vec3d wp(p.x, p.y, p.z);
   float v = 0;
-  if (a0_) {
+  if (d0_ || a0_) {
     const openvdb::Vec3d ip = m.keyframes_[i0_].grid->transform().worldToIndex(wp);
-    v += (1.0f - w_) * openvdb::tools::BoxSampler::sample(*a0_, ip);
+    v += (1.0f - w_) * (d0_ ? d0_->sample(ip) : openvdb::tools::BoxSampler::sample(*a0_, ip));
   }
-  if (a1_) {
+  if (d1_ || a1_) {
     const openvdb::Vec3d ip = m.keyframes_[i1_].grid->transform().worldToIndex(wp);
-    v += w_ * openvdb::tools::BoxSampler::sample(*a1_, ip);
+    v += w_ * (d1_ ? d1_->sample(ip) : openvdb::tools::BoxSampler::sample(*a1_, ip));
   }
   return std::max(0.0f, v * m.scale_);
+}
+
+double DensityLookup::midpointSum(const Ray& ray, float t0, float dt, int steps) {
+  const Medium& m = *medium_;
+  double sum = 0;
+  if (m.keyframes_.empty() || a0_ || a1_) {  // homogeneous, or a keyframe without a dense copy
+    for (int k = 0; k < steps; ++k) sum += referenceExtinction(ray.at(t0 + (float(k) + 0.5f) * dt));
+    return sum;
+  }
+  struct Line {
+    const Medium::DenseVoxels* d;
+    float w;
+    openvdb::Vec3d o, s;  // index-space point of step 0 and the step
+  } lines[2];
+  int nl = 0;
+  // The step in double: a float p0 + d dt would be off by ~1e-7 |p0|, i.e. ~1e-5 of a step, and
+  // that drift accumulates along the march.
+  const Vec3 p0 = ray.at(t0 + 0.5f * dt);
+  const openvdb::Vec3d w0(p0.x, p0.y, p0.z), w1 = w0 + openvdb::Vec3d(ray.d.x, ray.d.y, ray.d.z) * double(dt);
+  auto line = [&](const Medium::DenseVoxels* d, int kf, float w) {
+    const openvdb::math::Transform& tr = m.keyframes_[size_t(kf)].grid->transform();
+    const openvdb::Vec3d a = tr.worldToIndex(w0);
+    lines[nl++] = {d, w, a, tr.worldToIndex(w1) - a};  // affine transforms (validateGrid)
+  };
+  if (d0_) line(d0_, i0_, 1.0f - w_);
+  if (d1_) line(d1_, i1_, w_);
+  for (int k = 0; k < steps; ++k) {
+    if (!m.bounds_.contains(ray.at(t0 + (float(k) + 0.5f) * dt))) continue;
+    float v = 0;
+    for (int l = 0; l < nl; ++l) {
+      const Line& L = lines[l];
+      const double q = double(k);
+      v += L.w * L.d->sampleFast(L.o.x() + q * L.s.x(), L.o.y() + q * L.s.y(), L.o.z() + q * L.s.z());
+    }
+    sum += std::max(0.0f, v * m.scale_);
+  }
+  return sum;
 }
 
 Spectrum DensityLookup::emissionRadiance(const Vec3& p) {
@@ -513,9 +641,7 @@ Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, floa
         const float L = t1[i] - t0[i];
         const int steps = std::max(1, int(std::ceil(L / h)));
         const float dt = L / float(steps);
-        double s = 0;
-        for (int k = 0; k < steps; ++k) s += lookup.referenceExtinction(ray.at(t0[i] + (float(k) + 0.5f) * dt));
-        sum += s * dt;
+        sum += lookup.midpointSum(ray, t0[i], dt, steps) * dt;
       }
     }
     tau += m.extinctionShape() * float(sum);

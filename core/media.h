@@ -202,6 +202,12 @@ class Medium {
   int super_voxel_ = 8;
   float voxel_size_ = 0;  // smallest voxel edge over the keyframes (m)
   std::unique_ptr<MajorantGrid> majorant_;
+  // Per keyframe (same order): its voxels copied into a dense array (null: too large), so that
+  // DensityLookup reads them without walking the VDB tree (the same values, the same
+  // interpolation: exact). ~90 % of a volume record's cost was the tree walk of opticalDepth.
+  struct DenseVoxels;
+  static std::shared_ptr<const DenseVoxels> makeDense(const openvdb::FloatGrid& grid);
+  std::vector<std::shared_ptr<const DenseVoxels>> dense_;
 };
 
 using MediaList = std::vector<std::shared_ptr<Medium>>;
@@ -215,12 +221,17 @@ class DensityLookup {
   float referenceExtinction(const Vec3& p);
   MediumProperties properties(const Vec3& p);
   Spectrum emissionRadiance(const Vec3& p);
+  // sum_k referenceExtinction(ray.at(t0 + (k + 0.5) dt)), k < steps (opticalDepth's midpoint rule);
+  // on dense keyframes the points are stepped in index space (the same values to float rounding).
+  double midpointSum(const Ray& ray, float t0, float dt, int steps);
   const Medium& medium() const { return *medium_; }
 
  private:
   const Medium* medium_;
   int i0_ = 0, i1_ = 0;
   float w_ = 0;
+  const Medium::DenseVoxels* d0_ = nullptr;  // dense copies of keyframes i0_ / i1_ (else the accessors)
+  const Medium::DenseVoxels* d1_ = nullptr;
   std::optional<openvdb::FloatGrid::ConstUnsafeAccessor> a0_, a1_, temp_;
 };
 

@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include <openvdb/tools/Interpolation.h>
+
 #include "core/error.h"
 #include "core/majorant_grid.h"
 #include "tests/core/media_test_util.h"
@@ -219,6 +221,50 @@ TEST(Medium, EmptyAndExtremeDensitiesStayFinite) {
       sampleFreeFlight({m}, Ray{{0.5f, 0.5f, 0.5f}, normalize(Vec3(1, 1, 0.3f))}, 10.0f, 0, rng, beta, L);
       EXPECT_TRUE(beta.isFinite());
       EXPECT_TRUE(transmittance({m}, {0.1f, 0.1f, 0.1f}, {0.9f, 0.8f, 0.7f}, 0, rng).isFinite());
+    }
+  }
+}
+
+// DensityLookup reads keyframes from dense copies of their voxels (core/media.cpp): the tree's own
+// trilinear samples, exactly, also near and beyond the grid's border and across a non-zero tile;
+// opticalDepth's index-space march gives the midpoint sum of those samples to float rounding.
+TEST(Medium, DenseKeyframeCopiesSampleAsTheTree) {
+  auto f = [](const openvdb::Vec3d& p) { return float(1.0 + std::sin(3 * p.x()) * std::cos(2 * p.y()) + 0.5 * p.z()); };
+  auto g = [](const openvdb::Vec3d& p) { return float(0.2 + p.x() * p.y()); };
+  auto a = makeGrid(13, 7, 9, 0.125, {0.3, -0.2, 0.1}, f);
+  auto b = makeGrid(9, 11, 5, 0.1, {0.2, 0.0, 0.15}, g);
+  b->tree().addTile(1, openvdb::Coord(64, 0, 0), 2.0f, true);  // an 8^3 tile beyond the voxels
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  m->addKeyframe(kf(a, 0));
+  m->addKeyframe(kf(b, 10));
+  TrackingRng rng(7);
+  for (const float t : {0.0f, 3.5f, 10.0f}) {
+    const float w = t / 10.0f;
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 p{-0.2f + 8.0f * rng.uniform(), -0.5f + 2.0f * rng.uniform(), -0.2f + 1.8f * rng.uniform()};
+      const openvdb::Vec3d wp(p.x, p.y, p.z);
+      float ref = 0;
+      if (w < 1) ref += (1 - w) * openvdb::tools::BoxSampler::sample(a->tree(), a->transform().worldToIndex(wp));
+      if (w > 0) ref += w * openvdb::tools::BoxSampler::sample(b->tree(), b->transform().worldToIndex(wp));
+      if (!m->bounds().contains(p)) ref = 0;
+      ASSERT_EQ(m->referenceExtinction(p, t), std::max(0.0f, ref)) << t << " " << p.x << " " << p.y << " " << p.z;
+    }
+    for (int i = 0; i < 200; ++i) {
+      const Vec3 p0{-0.2f + 8.0f * rng.uniform(), -0.5f + 2.0f * rng.uniform(), -0.2f + 1.8f * rng.uniform()};
+      const Vec3 p1{-0.2f + 8.0f * rng.uniform(), -0.5f + 2.0f * rng.uniform(), -0.2f + 1.8f * rng.uniform()};
+      const float len = distance(p0, p1);
+      const Ray ray{p0, (p1 - p0) / len};
+      float t0[Medium::kMaxIntervals], t1[Medium::kMaxIntervals];
+      const int n = m->regionIntervals(ray, len, t0, t1);
+      double sum = 0;
+      for (int k = 0; k < n; ++k) {
+        const int steps = std::max(1, int(std::ceil((t1[k] - t0[k]) / (0.5f * m->voxelSize()))));
+        const float dt = (t1[k] - t0[k]) / float(steps);
+        double s = 0;
+        for (int j = 0; j < steps; ++j) s += m->referenceExtinction(ray.at(t0[k] + (float(j) + 0.5f) * dt), t);
+        sum += s * dt;
+      }
+      EXPECT_NEAR(opticalDepth({m}, p0, p1, t)[0], sum, 1e-5 * sum + 1e-6) << t << " " << i;
     }
   }
 }
