@@ -99,7 +99,7 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
   }
   q.seconds = now() - t0;
   q.cpu_seconds = cpuNow() - c0;
-  uint64_t surf = 0, vol = 0, evals = 0, cut_v = 0, cut_p = 0;
+  uint64_t surf = 0, vol = 0, evals = 0, cut_v = 0, cut_p = 0, discarded = 0;
   for (const auto& x : b) {
     q.records += x.value("records_created", 0);
     surf += x.value("surface_records_created", 0);
@@ -107,18 +107,21 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
     evals += x.value("evaluations", 0);
     cut_v += x.value("lifetime_steps_cut_visibility", 0);
     cut_p += x.value("lifetime_steps_cut_photometry", 0);
+    discarded += x.value("volume_records_discarded", 0);
   }
   std::printf("  (spatio-temporal, lifetimes %s: %llu surface + %llu volume records, %.2f evaluations per record, "
-              "lifetime steps cut per record: %.2f by visibility, %.2f by photometry)\n",
+              "lifetime steps cut per record: %.2f by visibility, %.2f by photometry; %llu volume evaluations of the "
+              "fills discarded)\n",
               grow ? "grown" : "shortened", (unsigned long long)surf, (unsigned long long)vol,
               double(evals) / double(std::max<uint64_t>(1, surf + vol)), double(cut_v) / double(std::max<uint64_t>(1, surf + vol)),
-              double(cut_p) / double(std::max<uint64_t>(1, surf + vol)));
+              double(cut_p) / double(std::max<uint64_t>(1, surf + vol)), (unsigned long long)discarded);
   return q;
 }
 
 Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyInstant>& in, int spp, int threads,
                   const CacheParams& p) {
   Sequence q;
+  uint64_t discarded = 0;
   const double t0 = now(), c0 = cpuNow();
   for (const auto& i : in) {
     auto state = makeCacheState();
@@ -126,9 +129,10 @@ Sequence perFrame(const Scene& s, const RayTracer& rt, const std::vector<StudyIn
     q.frames.push_back(r.image);
     q.records += r.stats.value("records_created", 0);
     q.volume_records += r.stats.value("volume_records_created", 0);
+    discarded += r.stats.value("volume_records_discarded", 0);
   }
-  std::printf("  (per-frame: %llu records, of which %llu volume)\n", (unsigned long long)q.records,
-              (unsigned long long)q.volume_records);
+  std::printf("  (per-frame: %llu records, of which %llu volume; %llu volume evaluations of the fills discarded)\n",
+              (unsigned long long)q.records, (unsigned long long)q.volume_records, (unsigned long long)discarded);
   q.seconds = now() - t0;
   q.cpu_seconds = cpuNow() - c0;
   return q;

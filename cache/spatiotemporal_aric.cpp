@@ -241,7 +241,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   const double t = in.time;
   const int n_s = axis_.segmentOf(t);
   uint64_t rays = 0, evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
-  uint64_t reused_s = 0, reused_v = 0, total_s = 0, total_v = 0, fill_nonfinite = 0;
+  uint64_t reused_s = 0, reused_v = 0, total_s = 0, total_v = 0, fill_nonfinite = 0, discarded_v = 0;
   // The fills place records with the zones of the values THEY computed; the records created there
   // have their own (R_s, other streams), a little different, so a second fill over them can find a
   // few holes (~15 % more records at an instant). Passes repeat until the view is covered by the
@@ -327,6 +327,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
       rays += vst.rays;
       const auto& vplaced = vfill->records();
       const size_t new_v = vplaced.size() - held_v;
+      discarded_v += vst.computed - new_v - vst.rejected_nonfinite;  // evaluated, then covered in the round
       std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
       std::vector<TemporalRecordCost> cost_v(new_v);
       std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
@@ -377,6 +378,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           {"surface_records_held", reused_s},
           {"volume_records_held", reused_v},
           {"evaluations", evaluations},
+          {"volume_records_discarded", discarded_v},
           {"lifetime_steps_cut_visibility", short_vis},
           {"lifetime_steps_cut_photometry", short_photo},
           {"build_rays", rays},

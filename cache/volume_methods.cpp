@@ -134,6 +134,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
              {"records_discarded", fs.computed - fs.inserted - fs.rejected},
              {"volume_records", vol.records().size()},
              {"volume_records_created", vol.records().size() - vol_before},
+             {"volume_records_discarded", vst.computed - (vol.records().size() - vol_before) - vst.rejected_nonfinite},
              {"bytes_per_record", sizeof(AricRecord)},
              {"bytes_per_volume_record", VolumeRecord::bytes()},
              {"cache_memory_bytes", surf.memoryBytes() + vol.memoryBytes()},
