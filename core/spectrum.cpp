@@ -33,14 +33,17 @@ Spectrum max(const Spectrum& a, const Spectrum& b) {
 namespace {
 // Exact integral over [a,b] of the piecewise-linear interpolant of the table; outside the table
 // the end values are held (`hold`) or the function is zero.
+// The table's piecewise-linear interpolant at x, end values held outside.
+double tableValue(const double* nm, const double* val, int n, double x) {
+  if (x <= nm[0]) return val[0];
+  if (x >= nm[n - 1]) return val[n - 1];
+  const int i = int(std::upper_bound(nm, nm + n, x) - nm) - 1;
+  const double t = (x - nm[i]) / (nm[i + 1] - nm[i]);
+  return val[i] * (1 - t) + val[i + 1] * t;
+}
+
 double integrateTable(const double* nm, const double* val, int n, double a, double b, bool hold) {
-  auto f = [&](double x) {
-    if (x <= nm[0]) return val[0];
-    if (x >= nm[n - 1]) return val[n - 1];
-    const int i = int(std::upper_bound(nm, nm + n, x) - nm) - 1;
-    const double t = (x - nm[i]) / (nm[i + 1] - nm[i]);
-    return val[i] * (1 - t) + val[i + 1] * t;
-  };
+  auto f = [&](double x) { return tableValue(nm, val, n, x); };
   if (!hold) {
     a = std::max(a, nm[0]);
     b = std::min(b, nm[n - 1]);
@@ -161,11 +164,22 @@ Spectrum illuminantA() {
   return s;
 }
 
+// A line at lambda deposited into band b with its luminous flux kept:
+//   s_b = (P / dlambda) * V(lambda) / Vbar_b,  so  K_m sum_b s_b Vbar_b dlambda = K_m P V(lambda)
+// (CIE 15:2004: 1 W at 555 nm is 683 lm). Putting P itself into the band would give
+// K_m P Vbar_b instead, 0.7 % low at 555 nm, where V is at its peak and its band average below it.
+// The band's radiant power is then P V(lambda)/Vbar_b (within 1 % of P near the peak of V); where
+// V is zero at the line or over the band the power is deposited unscaled.
 Spectrum monochromatic(double nm, double power) {
   Spectrum s;
   int b = int(std::floor((nm - (kLambdaMin - 0.5 * kLambdaStep)) / kLambdaStep));
   if (b < 0 || b >= kSpectrumBands) return s;
-  s[b] = float(power / kLambdaStep);
+  const double v_line = (nm < cie::kCmfNm[0] || nm > cie::kCmfNm[cie::kCmfCount - 1])
+                            ? 0.0
+                            : tableValue(cie::kCmfNm, cie::kCmfY, cie::kCmfCount, nm);
+  const double v_band = cieY()[b];
+  const double scale = (v_line > 0.0 && v_band > 0.0) ? v_line / v_band : 1.0;
+  s[b] = float(power * scale / kLambdaStep);
   return s;
 }
 

@@ -100,7 +100,8 @@ Spectrum illuminantD65();
 // CIE illuminant A (Planckian at 2856 K), relative SPD normalised to 100 at 560 nm.
 Spectrum illuminantA();
 // A line of `power` (W, or any radiometric unit) at wavelength `nm`, deposited into the band
-// that contains it (as power per nm of the band).
+// that contains it (as power per nm of the band), scaled so that its luminous flux is exact:
+// photometric(monochromatic(l, P)) = K_m P V(l) (docs/method.md, "Lines").
 Spectrum monochromatic(double nm, double power);
 // Bounded RGB -> reflectance upsampling (see docs/method.md): r,g,b in [0,1] give a smooth
 // spectrum in [min(r,g,b), max(r,g,b)], with (1,1,1) -> 1 and (0,0,0) -> 0 exactly.

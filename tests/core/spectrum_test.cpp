@@ -35,14 +35,28 @@ TEST(Photometry, D65IsWhiteInLinearSRGB) {
   EXPECT_NEAR(rgb.b / rgb.g, 1.0, 0.01);
 }
 
-TEST(Photometry, OneWattAt555nmIsAbout683Lumens) {
-  // A line is deposited into the 10 nm band that holds it; the band's V is the band average of
-  // V(lambda), which near the peak is 0.7% below V(555) = 1 (curvature of V over 10 nm).
-  const double lm = photometric(monochromatic(555.0, 1.0));
-  EXPECT_NEAR(lm, 683.0, 683.0 * 0.008);
-  // Band averaging can only lower V below its peak V(555) = 1 (so lm <= 683), and by about 1 % at
-  // most here: a one-sided bound below, 675 lm.
-  EXPECT_GT(lm, 675.0);
+TEST(Photometry, OneWattAt555nmIs683Lumens) {
+  // CIE 15:2004: K_m = 683 lm/W at 555 nm, where V = 1. The bound: within 0.5 %.
+  const Spectrum s = monochromatic(555.0, 1.0);
+  EXPECT_NEAR(photometric(s), 683.0, 683.0 * 0.005);
+  // The line sits in one 10 nm band, whose radiant power stays within 1 % of the 1 W given.
+  double watts = 0;
+  for (int b = 0; b < kSpectrumBands; ++b) watts += s[b] * kLambdaStep;
+  EXPECT_NEAR(watts, 1.0, 0.01);
+  int nonzero = 0;
+  for (int b = 0; b < kSpectrumBands; ++b) nonzero += s[b] > 0;
+  EXPECT_EQ(nonzero, 1);
+}
+
+TEST(Photometry, LinesKeepTheirLuminousFluxAcrossTheSpectrum) {
+  // 683 V(lambda) lm per W, V from the CIE 1931 table (5 nm nodes): 450 nm 0.038, 510 nm 0.503,
+  // 600 nm 0.631, 650 nm 0.107 — on the steep flanks of V a band average would be far off.
+  const double nm[] = {450, 510, 600, 650}, v[] = {0.038, 0.503, 0.631, 0.107};
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR(photometric(monochromatic(nm[i], 2.0)), 2.0 * 683.0 * v[i], 2.0 * 683.0 * v[i] * 0.005)
+        << nm[i] << " nm";
+  // Outside 380-780 nm there is no band to hold the line.
+  EXPECT_EQ(photometric(monochromatic(300.0, 1.0)), 0.0);
 }
 
 TEST(Spectrum, TableIsBandAveragedNotPointSampled) {
