@@ -12,6 +12,31 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# --- instruction set --------------------------------------------------------------------------
+# Next to Embree (which picks its own ISA at run time) the path tracer's cost is its 41-band
+# spectral loops; AVX2/FMA make them ~2x wider. `auto`: x86-64-v3 (AVX2, FMA, BMI2; x86 CPUs since
+# 2013/2015) when the build machine runs it, the x86-64 baseline otherwise. setup.sh builds on the
+# machine that runs the binaries; for binaries that must run on any x86-64, configure with
+# -DSMOKEVIS_ARCH=x86-64 (docs/operations.md).
+set(SMOKEVIS_ARCH "auto" CACHE STRING "-march for smokevis: auto, or an -march value (x86-64, x86-64-v3, native), or none")
+set(_smokevis_march "")
+if(SMOKEVIS_ARCH STREQUAL "auto")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+    file(WRITE ${CMAKE_BINARY_DIR}/cpu_level_check.cpp
+         "int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"x86-64-v3\") ? 0 : 1; }\n")
+    try_run(_cpu_v3_run _cpu_v3_compile ${CMAKE_BINARY_DIR}/cpu_level_check ${CMAKE_BINARY_DIR}/cpu_level_check.cpp)
+    if(_cpu_v3_compile AND _cpu_v3_run EQUAL 0)
+      set(_smokevis_march "x86-64-v3")
+    endif()
+  endif()
+elseif(NOT SMOKEVIS_ARCH STREQUAL "none")
+  set(_smokevis_march "${SMOKEVIS_ARCH}")
+endif()
+if(_smokevis_march)
+  add_compile_options(-march=${_smokevis_march})
+endif()
+message(STATUS "smokevis: -march=${_smokevis_march} (SMOKEVIS_ARCH=${SMOKEVIS_ARCH})")
+
 # --- dependencies (Debian 12 packages; see setup.sh) ----------------------------------------
 find_package(TBB CONFIG REQUIRED)            # before OpenVDB, or CMake sees duplicate TBB targets
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)

@@ -1,7 +1,8 @@
 // Path-tracer throughput and convergence on the Cornell box (issue 2, "Benchmark"):
 //  1. rays/s of `pt` (everything: sampling, shading, spectra, NEE, film) against raw Embree
 //     rtcIntersect1 / rtcOccluded1 on the same ray distribution (the rays the path tracer cast,
-//     recorded from a single-threaded pass, replayed with the same thread count), ratio;
+//     recorded from a single-threaded pass, replayed with the same thread count), ratio — per wall
+//     second and per CPU second of the process (the latter steadier on a shared machine);
 //  2. time to reach 5 % and 1 % luminance relRMSE against a converged reference. The reference's own
 //     noise is removed: with two independent references A, B (different seeds), relMSE_ref =
 //     relMSE(A, B) / 2 and relRMSE_corrected = sqrt(relRMSE(test, A)^2 - relMSE_ref).
@@ -15,6 +16,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -29,17 +31,25 @@ using namespace smokevis;
 
 namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+// CPU seconds of this process (all threads): on a shared machine the time others' processes take
+// from ours does not count, so the CPU-time ratio is steadier than the wall-time one.
+double cpuNow() {
+  timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
+}
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
 }
 
 // Raw Embree replay of recorded rays: rays/s.
-double replayRaw(const RayTracer& rt, const std::vector<RayTracer::RecordedRay>& rays, int threads, uint64_t* hits) {
+double replayRaw(const RayTracer& rt, const std::vector<RayTracer::RecordedRay>& rays, int threads, uint64_t* hits,
+                 double* cpu_rate) {
   RTCScene scene = static_cast<RTCScene>(rt.embreeScene());
   std::atomic<uint64_t> h{0};
   tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
-  const double t0 = now();
+  const double t0 = now(), c0 = cpuNow();
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<size_t>(0, rays.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
       uint64_t local = 0;
@@ -69,6 +79,7 @@ double replayRaw(const RayTracer& rt, const std::vector<RayTracer::RecordedRay>&
     });
   });
   const double dt = now() - t0;
+  *cpu_rate = double(rays.size()) / (cpuNow() - c0);
   if (hits) *hits = h;
   return double(rays.size()) / dt;
 }
@@ -105,7 +116,7 @@ int main(int argc, char** argv) {
   RenderSettings rs;
   rs.spp = spp;
   rs.threads = threads;
-  std::vector<double> pt_rate, raw_rate;
+  std::vector<double> pt_rate, raw_rate, pt_cpu_rate, raw_cpu_rate;
   // Record the ray distribution once (single-threaded, 1/4 of the samples: same distribution).
   std::vector<RayTracer::RecordedRay> log;
   log.reserve(size_t(size) * size * std::max(1, spp / 4) * 12);
@@ -121,16 +132,23 @@ int main(int argc, char** argv) {
   for (const auto& r : log) nocc += r.occlusion;
   for (int run = 0; run < runs; ++run) {
     RenderStats st;
+    const double c0 = cpuNow();
     renderPathTraced(scene, rt, cam, rs, &st);
+    pt_cpu_rate.push_back(double(st.rays) / (cpuNow() - c0));
     pt_rate.push_back(double(st.rays) / st.wall_seconds);
     uint64_t hits = 0;
-    raw_rate.push_back(replayRaw(rt, log, threads, &hits));
+    double raw_cpu = 0;
+    raw_rate.push_back(replayRaw(rt, log, threads, &hits, &raw_cpu));
+    raw_cpu_rate.push_back(raw_cpu);
     std::printf("run %d: pt %.3f Mrays/s (%llu rays, %.2f s), raw Embree %.3f Mrays/s (%zu rays, %.1f%% shadow)\n", run,
                 pt_rate.back() * 1e-6, (unsigned long long)st.rays, st.wall_seconds, raw_rate.back() * 1e-6, log.size(),
                 100.0 * double(nocc) / double(log.size()));
   }
   const double mp = median(pt_rate), mr = median(raw_rate);
   std::printf("THROUGHPUT median: pt %.3f Mrays/s, raw Embree %.3f Mrays/s, ratio %.3f\n", mp * 1e-6, mr * 1e-6, mp / mr);
+  const double cp = median(pt_cpu_rate), cr = median(raw_cpu_rate);
+  std::printf("THROUGHPUT per CPU second, median: pt %.3f Mrays, raw Embree %.3f Mrays, ratio %.3f\n", cp * 1e-6,
+              cr * 1e-6, cp / cr);
 
   // --- 2. convergence --------------------------------------------------------------------------
   if (ref_spp <= 0) return 0;

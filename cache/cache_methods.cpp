@@ -135,7 +135,9 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
              {"bytes_per_record", bytes_per},
              {"cache_memory_bytes", mem},
              {"render_misses", rst.misses},
-             {"nonfinite_rejected", nonfinite + fs.rejected + rst.nonfinite}};
+             // ARIC's cs.nonfinite already counts the records its make() refused (fs.rejected) next
+             // to its rejected hemisphere samples: once each. Ward's make() counts nothing itself.
+             {"nonfinite_rejected", nonfinite + (method == "aric" ? 0 : fs.rejected) + rst.nonfinite}};
   if (method == "aric") r.stats["axes_cut_by_rho"] = axes_cut;
   return r;
 }

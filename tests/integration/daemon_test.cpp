@@ -71,11 +71,13 @@ TEST(Daemon, EndToEndStreamedFramesIdenticalToInProcess) {
   EXPECT_EQ(remote.size(), 3u * 3u + 1u);  // exr, luminance exr, png per frame + study_stats.json
   EXPECT_EQ(remote.front(), "frame_0000_t000.000.exr");
   expectSameImages(t.path / "local", t.path / "remote");
-  for (const auto& name : remote)  // the daemon's files are byte-identical to the in-process ones
-    if (name != "study_stats.json")
+  for (const auto& name : remote) {  // the daemon's files are byte-identical to the in-process ones
+    if (name != "study_stats.json") {
       EXPECT_EQ(smokevis::sha256File((t.path / "remote" / name).string()),
                 smokevis::sha256File((t.path / "local" / name).string()))
           << name;
+    }
+  }
   const auto stats = nlohmann::json::parse(readFileText(t.path / "remote" / "study_stats.json"));
   EXPECT_EQ(stats["frames_done"], 3);
   EXPECT_EQ(stats["frames"].size(), 3u);
