@@ -33,7 +33,10 @@ elseif(NOT SMOKEVIS_ARCH STREQUAL "none")
   set(_smokevis_march "${SMOKEVIS_ARCH}")
 endif()
 if(_smokevis_march)
-  add_compile_options(-march=${_smokevis_march})
+  # No contraction of a*b+c into FMAs: the numbers stay those of the baseline build (the same
+  # images whatever the instruction set), and code written to agree bit for bit with a reference
+  # form (the ARIC zone's cheap rejects) keeps agreeing.
+  add_compile_options(-march=${_smokevis_march} -ffp-contract=off)
 endif()
 message(STATUS "smokevis: -march=${_smokevis_march} (SMOKEVIS_ARCH=${SMOKEVIS_ARCH})")
 
