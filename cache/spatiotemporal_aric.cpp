@@ -246,6 +246,26 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   // have their own (R_s, other streams), a little different, so a second fill over them can find a
   // few holes (~15 % more records at an instant). Passes repeat until the view is covered by the
   // temporal records themselves, so building an instant again creates nothing.
+  // A batch of new temporal records, in order: their counters summed, the non-finite ones dropped,
+  // each other one handed to `keep(j, record)`; returns how many were kept.
+  auto collect = [&](auto& made, const std::vector<TemporalRecordCost>& cost, const std::vector<uint64_t>& batch_rays,
+                     const std::vector<uint64_t>& batch_evals, auto&& keep) {
+    uint64_t kept = 0;
+    for (size_t j = 0; j < made.size(); ++j) {
+      rays += batch_rays[j];
+      evaluations += batch_evals[j];
+      short_vis += cost[j].shortened_visibility;
+      short_photo += cost[j].shortened_photometry;
+      auto& r = made[j];
+      if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
+        ++rejected;
+        continue;
+      }
+      keep(j, std::move(r));
+      ++kept;
+    }
+    return kept;
+  };
   int pass = 0;
   for (; pass < kMaxBuildPasses; ++pass) {
     // Surface: where does the view need a record that no fully valid one provides?
@@ -284,23 +304,12 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
         }
       });
     });
-    uint64_t created_s = 0;
-    for (size_t j = 0; j < new_s; ++j) {
-      rays += rays_s[j];
-      evaluations += evals_s[j];
-      short_vis += cost_s[j].shortened_visibility;
-      short_photo += cost_s[j].shortened_photometry;
-      auto& r = made_s[j];
-      if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
-        ++rejected;
-        continue;
-      }
+    const uint64_t created_s = collect(made_s, cost_s, rays_s, evals_s, [&](size_t j, TemporalRecord<AricRecord>&& r) {
       // Extensions re-evaluate the record with the same streams and floor.
       r.id = uint32_t(surf_.size());
       surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
       surf_.push_back(std::move(r));
-      ++created_s;
-    }
+    });
     fill.reset();
 
     // Volume: the chi test along the instant's camera rays, over the fully valid volume records.
@@ -350,21 +359,11 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           }
         });
       });
-      for (size_t j = 0; j < new_v; ++j) {
-        rays += rays_v[j];
-        evaluations += evals_v[j];
-        short_vis += cost_v[j].shortened_visibility;
-        short_photo += cost_v[j].shortened_photometry;
-        auto& r = made_v[j];
-        if (!(r.r_s.isFinite() && r.r_m.isFinite() && r.r_e.isFinite())) {
-          ++rejected;
-          continue;
-        }
+      created_v = collect(made_v, cost_v, rays_v, evals_v, [&](size_t j, TemporalRecord<VolumeRecord>&& r) {
         r.id = uint32_t(vol_.size());
         vol_key_.push_back(keys_v[j]);
         vol_.push_back(std::move(r));
-        ++created_v;
-      }
+      });
     }
     total_s += created_s;
     total_v += created_v;
