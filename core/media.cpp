@@ -238,32 +238,10 @@ struct Medium::DenseVoxels {
     if (unsigned(i) >= unsigned(n[0]) || unsigned(j) >= unsigned(n[1]) || unsigned(k) >= unsigned(n[2])) return 0.0f;
     return v[(size_t(i) * size_t(n[1]) + size_t(j)) * size_t(n[2]) + size_t(k)];
   }
-  // openvdb::tools::BoxSampler::sample(tree, ijk) on the copy: the same eight values, the same
-  // interpolation.
-  float sample(const openvdb::Vec3d& ip) const {
-    const openvdb::Vec3i c = openvdb::tools::local_util::floorVec3(ip);
-    const openvdb::Vec3d uvw = ip - c;
-    float data[2][2][2];
-    const int i = c[0] - lo[0], j = c[1] - lo[1], k = c[2] - lo[2];
-    if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n[0] && j + 1 < n[1] && k + 1 < n[2]) {
-      const size_t sj = size_t(n[2]), si = size_t(n[1]) * sj;
-      const float* p = v.data() + size_t(i) * si + size_t(j) * sj + size_t(k);
-      data[0][0][0] = p[0], data[0][0][1] = p[1], data[0][1][0] = p[sj], data[0][1][1] = p[sj + 1];
-      p += si;
-      data[1][0][0] = p[0], data[1][0][1] = p[1], data[1][1][0] = p[sj], data[1][1][1] = p[sj + 1];
-    } else {
-      for (int a = 0; a < 2; ++a)
-        for (int b = 0; b < 2; ++b)
-          for (int d = 0; d < 2; ++d) data[a][b][d] = at(c[0] + a, c[1] + b, c[2] + d);
-    }
-    return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
-  }
-  // The same trilinear interpolation in float (opticalDepth's march).
-  float sampleFast(double x, double y, double z) const {
-    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
-    const float u = float(x - fx), w = float(y - fy), s = float(z - fz);
-    const int i = int(fx) - lo[0], j = int(fy) - lo[1], k = int(fz) - lo[2];
-    float c[8];
+  // The eight voxel values of the cell whose lowest corner is (x, y, z), as c[a*4 + b*2 + d] for
+  // corner (x+a, y+b, z+d) — the layout of BoxSampler's data[2][2][2].
+  void corners(int x, int y, int z, float* c) const {
+    const int i = x - lo[0], j = y - lo[1], k = z - lo[2];
     if (i >= 0 && j >= 0 && k >= 0 && i + 1 < n[0] && j + 1 < n[1] && k + 1 < n[2]) {
       const size_t sj = size_t(n[2]), si = size_t(n[1]) * sj;
       const float* p = v.data() + size_t(i) * si + size_t(j) * sj + size_t(k);
@@ -273,8 +251,24 @@ struct Medium::DenseVoxels {
     } else {
       for (int a = 0; a < 2; ++a)
         for (int b = 0; b < 2; ++b)
-          for (int d = 0; d < 2; ++d) c[a * 4 + b * 2 + d] = at(int(fx) + a, int(fy) + b, int(fz) + d);
+          for (int d = 0; d < 2; ++d) c[a * 4 + b * 2 + d] = at(x + a, y + b, z + d);
     }
+  }
+  // openvdb::tools::BoxSampler::sample(tree, ijk) on the copy: the same eight values, the same
+  // interpolation.
+  float sample(const openvdb::Vec3d& ip) const {
+    const openvdb::Vec3i c = openvdb::tools::local_util::floorVec3(ip);
+    const openvdb::Vec3d uvw = ip - c;
+    float data[2][2][2];
+    corners(c[0], c[1], c[2], &data[0][0][0]);
+    return openvdb::tools::BoxSampler::trilinearInterpolation(data, uvw);
+  }
+  // The same trilinear interpolation in float (opticalDepth's march).
+  float sampleFast(double x, double y, double z) const {
+    const double fx = std::floor(x), fy = std::floor(y), fz = std::floor(z);
+    const float u = float(x - fx), w = float(y - fy), s = float(z - fz);
+    float c[8];
+    corners(int(fx), int(fy), int(fz), c);
     auto lerp = [](float a, float b, float t) { return a + (b - a) * t; };
     return lerp(lerp(lerp(c[0], c[1], s), lerp(c[2], c[3], s), w), lerp(lerp(c[4], c[5], s), lerp(c[6], c[7], s), w), u);
   }
