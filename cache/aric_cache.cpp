@@ -33,7 +33,8 @@ AricCache::AricCache(const Scene& scene, const AricSettings& s) : s_(s) {
 }
 
 bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec3& p, const Vec3& n,
-                             uint64_t stream_key, float r_floor, AricRecord* R, AricCreateStats* st) const {
+                             uint64_t stream_key, float r_floor, AricRecord* R, AricCreateStats* st,
+                             bool value_only) const {
   const RayTracer& tracer = pt.tracer();
   const Frame f = Frame::fromZ(n);
   R->p = p;
@@ -76,6 +77,22 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
                                    &var_dir, &rays);
   R->E = g.E + Ed;
   R->E_stderr_lux = float(std::sqrt(g.var_lux + var_dir));
+  auto finish = [&] {
+    st->rays += rays;
+    if (!R->isFinite()) {
+      ++st->nonfinite;
+      return false;
+    }
+    return true;
+  };
+  if (value_only) {  // E only: no zone, no gradients (see the header)
+    const float l = r_floor > 0 ? r_floor : s_.rmin;
+    for (int k = 0; k < kAricAxes; ++k) {
+      R->len[k] = l;
+      R->G1[k] = R->G2[k] = R->Grot1[k] = R->Grot2[k] = Spectrum(0.0f);
+    }
+    return finish();
+  }
 
   // 2. Axis lengths from the nearest geometry.
   float len[kAricAxes];
@@ -159,12 +176,7 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
     R->Grot1[k] = fit.G1;
     R->Grot2[k] = fit.G2;
   }
-  st->rays += rays;
-  if (!R->isFinite()) {
-    ++st->nonfinite;
-    return false;
-  }
-  return true;
+  return finish();
 }
 
 bool AricCache::interpolate(const AricQuery& q, Spectrum* E, float* weight_sum) const {

@@ -47,9 +47,11 @@ class AricCache {
   const AricSettings& settings() const { return s_; }
 
   // Builds one record at (p, n); stream_key makes its samples deterministic. false (and a
-  // nonfinite count) if the record is not finite.
+  // nonfinite count) if the record is not finite. value_only: E and E_stderr_lux only
+  // (bit-identical to the full record's), no axis lengths, rho test or gradients (lengths r_floor
+  // or rmin, gradients 0): what the spatio-temporal photometric test compares. Never inserted.
   bool createRecord(const Scene& scene, const PathTracer& pt, const Vec3& p, const Vec3& n, uint64_t stream_key,
-                    float r_floor, AricRecord* R, AricCreateStats* st) const;
+                    float r_floor, AricRecord* R, AricCreateStats* st, bool value_only = false) const;
 
   // Interpolated irradiance at (p, n); false if no record covers the point.
   bool lookup(const Vec3& p, const Vec3& n, Spectrum* E, float* weight_sum = nullptr) const;

@@ -38,32 +38,48 @@ bool inFrustum(const Camera& c, const Vec3& p, float margin) {
 // A record's evaluations are deterministic in (position, streams, time): shortening a lifetime
 // revisits keyframe times it has already evaluated (T_e of a shorter lifetime is a node or check
 // instant of a longer one), so they are kept per record while its lifetime is decided. Exact: the
-// memo returns what the evaluation would.
+// memo returns what the evaluation would. e(t, value_only): value_only = the photometric checks'
+// evaluation (the record's value without zone and gradients, cache/temporal_record.h checkValue);
+// a node at an instant first met as a check is evaluated again in full.
 template <class P, class Eval>
 class MemoEval {
  public:
-  MemoEval(Eval e, uint64_t* evaluations) : e_(std::move(e)), n_(evaluations) {}
-  P operator()(double t) {
-    for (const auto& [tt, r] : memo_)
-      if (tt == t) return r;
-    ++*n_;
-    memo_.emplace_back(t, e_(t));
-    return memo_.back().second;
-  }
+  MemoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations)
+      : e_(std::move(e)), n_(evaluations), nv_(value_evaluations) {}
+  P operator()(double t) { return get(t, false); }
+  P value(double t) { return get(t, true); }
   // An evaluation at t made elsewhere (the fill's R_start): counted, returned as eval(t) would be.
   void seed(double t, P p) {
     ++*n_;
-    memo_.emplace_back(t, std::move(p));
+    memo_.push_back({t, true, std::move(p)});
   }
 
  private:
+  struct Entry {
+    double t;
+    bool full;
+    P r;
+  };
+  P get(double t, bool value_only) {
+    for (auto& m : memo_)
+      if (m.t == t && (m.full || value_only)) return m.r;
+    ++*(value_only ? nv_ : n_);
+    P r = e_(t, value_only);
+    for (auto& m : memo_)
+      if (m.t == t) {  // a value-only entry, now evaluated in full
+        m = {t, true, r};
+        return r;
+      }
+    memo_.push_back({t, !value_only, r});
+    return r;
+  }
   Eval e_;
-  uint64_t* n_;
-  std::vector<std::pair<double, P>> memo_;
+  uint64_t *n_, *nv_;
+  std::vector<Entry> memo_;
 };
 template <class P, class Eval>
-MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations) {
-  return MemoEval<P, Eval>(std::move(e), evaluations);
+MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations) {
+  return MemoEval<P, Eval>(std::move(e), evaluations, value_evaluations);
 }
 
 constexpr int kMaxBuildPasses = 4;  // fill passes per instant (build(): until nothing is created)
@@ -116,7 +132,7 @@ bool SpatioTemporalAric::volumeVisible(const VolumeRecord& r, double t) const {
 }
 
 AricRecord SpatioTemporalAric::evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t,
-                                           uint64_t* rays) const {
+                                           uint64_t* rays, bool value_only) const {
   AricSettings as = as_;
   as.time = float(t);
   const AricCache maker(scene_, as);
@@ -124,18 +140,19 @@ AricRecord SpatioTemporalAric::evalSurface(const Vec3& p, const Vec3& n, float f
   AricRecord R;
   AricCreateStats st;
   // A non-finite record is returned as it is: the caller rejects it (and counts it).
-  maker.createRecord(scene_, pt, p, n, key, floor, &R, &st);
+  maker.createRecord(scene_, pt, p, n, key, floor, &R, &st, value_only);
   *rays += st.rays;
   return R;
 }
 
-VolumeRecord SpatioTemporalAric::evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays) const {
+VolumeRecord SpatioTemporalAric::evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays,
+                                            bool value_only) const {
   VolumeCacheParams vp = vp_;
   vp.time = float(t);
   const VolumeCache maker(scene_, tracer_, vp);
   VolumeRecord R;
   R.p = x;
-  if (!maker.computeRecord(x, key, &R, rays)) R.phi = Spectrum(std::nanf(""));
+  if (!maker.computeRecord(x, key, &R, rays, value_only)) R.phi = Spectrum(std::nanf(""));
   return R;
 }
 
@@ -172,14 +189,14 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
   const auto& old = axis_.times();
   const auto& cur = now.times();
   if (cur.size() < old.size() || !std::equal(old.begin(), old.end(), cur.begin())) return false;
-  uint64_t extended = 0, closed = 0, evaluations = 0, rejected = 0;
+  uint64_t extended = 0, closed = 0, evaluations = 0, value_evaluations = 0, rejected = 0;
   for (size_t k = old.size(); k < cur.size(); ++k) {
     axis_.append(cur[k]);
     // Each open record is extended independently (its evaluations depend on its id and position
     // only): parallel, deterministic.
     auto extendAll = [&](auto& records, auto eval, auto visible, auto error) {
       std::vector<int> gained(records.size(), 0);
-      std::vector<uint64_t> evals(records.size(), 0);
+      std::vector<uint64_t> evals(records.size(), 0), vevals(records.size(), 0);
       std::vector<uint8_t> was_open(records.size(), 0), bad(records.size(), 0);
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, records.size()), [&](const tbb::blocked_range<size_t>& rg) {
@@ -190,7 +207,8 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
             TemporalRecordCost cost;
             auto trial = r;
             gained[i] = extendTemporalRecord(
-                axis_, trial, lp_, memoEval<std::decay_t<decltype(r.r_s)>>([&](double t) { return eval(i, t); }, &evals[i]),
+                axis_, trial, lp_, memoEval<std::decay_t<decltype(r.r_s)>>([&](double t, bool v) { return eval(i, t, v); }, &evals[i],
+                                                        &vevals[i]),
                 [&](const auto& rs, double t) { return visible(rs, t); },
                 [&](const auto& a, const auto& b) { return error(a, b); }, &cost);
             if (gained[i] > 0 && !(trial.r_m.isFinite() && trial.r_e.isFinite())) {
@@ -204,6 +222,7 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
       });
       for (size_t i = 0; i < records.size(); ++i) {
         evaluations += evals[i];
+        value_evaluations += vevals[i];
         if (bad[i]) ++rejected, ++closed;
         else if (gained[i] > 0) ++extended;
         else if (was_open[i] && !records[i].open) ++closed;
@@ -211,18 +230,18 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
     };
     extendAll(
         surf_,
-        [&](size_t i, double t) {
+        [&](size_t i, double t, bool value_only) {
           uint64_t rays = 0;
           const AricRecord& R = surf_[i].r_s;
-          return evalSurface(R.p, R.n, surf_meta_[i].floor, surf_meta_[i].key, t, &rays);
+          return evalSurface(R.p, R.n, surf_meta_[i].floor, surf_meta_[i].key, t, &rays, value_only);
         },
         [&](const AricRecord& r, double t) { return surfaceVisible(r, t); },
         [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); });
     extendAll(
         vol_,
-        [&](size_t i, double t) {
+        [&](size_t i, double t, bool value_only) {
           uint64_t rays = 0;
-          return evalVolume(vol_[i].r_s.p, vol_key_[i], t, &rays);
+          return evalVolume(vol_[i].r_s.p, vol_key_[i], t, &rays, value_only);
         },
         [&](const VolumeRecord& r, double t) { return volumeVisible(r, t); },
         [&](const VolumeRecord& a, const VolumeRecord& b) { return temporalFluenceError(a, b); });
@@ -231,6 +250,7 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
     (*stats)["records_extended"] = stats->value("records_extended", 0) + extended;
     (*stats)["records_closed"] = stats->value("records_closed", 0) + closed;
     (*stats)["extension_evaluations"] = stats->value("extension_evaluations", 0) + evaluations;
+    (*stats)["extension_value_evaluations"] = stats->value("extension_value_evaluations", 0) + value_evaluations;
     (*stats)["nonfinite_rejected"] = stats->value("nonfinite_rejected", 0) + rejected;
   }
   return true;
@@ -240,7 +260,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   const auto t0 = std::chrono::steady_clock::now();
   const double t = in.time;
   const int n_s = axis_.segmentOf(t);
-  uint64_t rays = 0, evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
+  uint64_t rays = 0, evaluations = 0, value_evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
   uint64_t reused_s = 0, reused_v = 0, total_s = 0, total_v = 0, fill_nonfinite = 0, discarded_v = 0;
   // The fills place records with the zones of the values THEY computed; the records created there
   // have their own (R_s, other streams), a little different, so a second fill over them can find a
@@ -249,11 +269,13 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   // A batch of new temporal records, in order: their counters summed, the non-finite ones dropped,
   // each other one handed to `keep(j, record)`; returns how many were kept.
   auto collect = [&](auto& made, const std::vector<TemporalRecordCost>& cost, const std::vector<uint64_t>& batch_rays,
-                     const std::vector<uint64_t>& batch_evals, auto&& keep) {
+                     const std::vector<uint64_t>& batch_evals, const std::vector<uint64_t>& batch_vevals,
+                     auto&& keep) {
     uint64_t kept = 0;
     for (size_t j = 0; j < made.size(); ++j) {
       rays += batch_rays[j];
       evaluations += batch_evals[j];
+      value_evaluations += batch_vevals[j];
       short_vis += cost[j].shortened_visibility;
       short_photo += cost[j].shortened_photometry;
       auto& r = made[j];
@@ -283,7 +305,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
     const size_t new_s = placed.size() - held_s;
     std::vector<TemporalRecord<AricRecord>> made_s(new_s);
     std::vector<TemporalRecordCost> cost_s(new_s);
-    std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0);
+    std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0), vevals_s(new_s, 0);
     const uint64_t first_s = next_key_;
     next_key_ += new_s;
     std::vector<float> floor_s(new_s, 0);
@@ -298,13 +320,15 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           const uint64_t key = hashCombine(kSurfaceStream, first_s + j);
           made_s[j] = createTemporalRecord<AricRecord>(
               axis_, n_s, t, lp_,
-              memoEval<AricRecord>([&](double tt) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j]); }, &evals_s[j]),
+              memoEval<AricRecord>(
+                  [&](double tt, bool v) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j], v); },
+                  &evals_s[j], &vevals_s[j]),
               [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
               [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
         }
       });
     });
-    const uint64_t created_s = collect(made_s, cost_s, rays_s, evals_s, [&](size_t j, TemporalRecord<AricRecord>&& r) {
+    const uint64_t created_s = collect(made_s, cost_s, rays_s, evals_s, vevals_s, [&](size_t j, TemporalRecord<AricRecord>&& r) {
       // Extensions re-evaluate the record with the same streams and floor.
       r.id = uint32_t(surf_.size());
       surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
@@ -339,7 +363,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
       discarded_v += vst.computed - new_v - vst.rejected_nonfinite;  // evaluated, then covered in the round
       std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
       std::vector<TemporalRecordCost> cost_v(new_v);
-      std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0);
+      std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0), vevals_v(new_v, 0);
       std::vector<uint64_t> keys_v(new_v, 0);
       next_key_ += new_v;  // (volume keys come from the fill now; kept so surface keys do not move)
       arena.execute([&] {
@@ -350,7 +374,8 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
             const Vec3 x = r_start.p;
             const uint64_t key = hashCombine(salt, vfill->recordKey(held_v + j));
             keys_v[j] = key;
-            auto eval = memoEval<VolumeRecord>([&](double tt) { return evalVolume(x, key, tt, &rays_v[j]); }, &evals_v[j]);
+            auto eval = memoEval<VolumeRecord>(
+                [&](double tt, bool v) { return evalVolume(x, key, tt, &rays_v[j], v); }, &evals_v[j], &vevals_v[j]);
             eval.seed(t_start, std::move(r_start));
             made_v[j] = createTemporalRecord<VolumeRecord>(
                 axis_, n_s, t, lp_, std::move(eval),
@@ -359,7 +384,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           }
         });
       });
-      created_v = collect(made_v, cost_v, rays_v, evals_v, [&](size_t j, TemporalRecord<VolumeRecord>&& r) {
+      created_v = collect(made_v, cost_v, rays_v, evals_v, vevals_v, [&](size_t j, TemporalRecord<VolumeRecord>&& r) {
         r.id = uint32_t(vol_.size());
         vol_key_.push_back(keys_v[j]);
         vol_.push_back(std::move(r));
@@ -377,6 +402,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           {"surface_records_held", reused_s},
           {"volume_records_held", reused_v},
           {"evaluations", evaluations},
+          {"value_evaluations", value_evaluations},
           {"volume_records_discarded", discarded_v},
           {"lifetime_steps_cut_visibility", short_vis},
           {"lifetime_steps_cut_photometry", short_photo},

@@ -73,8 +73,11 @@ class SpatioTemporalAric {
 
  private:
   friend struct SpatioTemporalAricCodec;  // snapshot payload (cache/cache_snapshot.cpp)
-  AricRecord evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t, uint64_t* rays) const;
-  VolumeRecord evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays) const;
+  // A primary record at t (value_only: what the photometric checks compare, see createRecord /
+  // computeRecord).
+  AricRecord evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t, uint64_t* rays,
+                         bool value_only = false) const;
+  VolumeRecord evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays, bool value_only = false) const;
   const Camera* cameraAt(double t) const;
   bool surfaceVisible(const AricRecord& r, double t) const;
   bool volumeVisible(const VolumeRecord& r, double t) const;

@@ -33,7 +33,9 @@
 //  * grow: from n_e = n_s + 1, n_e += 1 while the longer lifetime is accepted (a failed step keeps
 //    the previous one). A single-step record costs 5 evaluations, one grown to K_max = 4 steps 10
 //    (the evaluations of shorter lifetimes are nodes and checks of longer ones; the caller's eval
-//    may memoise them). [choice] docs/method.md: which one a study uses.
+//    may memoise them). A check compares only what `error` reads, so the evaluator may give it a
+//    cheaper value-only evaluation (checkValue below; the spatio-temporal ARIC's skips the zone and
+//    gradient fits, ~90 % of a volume record's cost). [choice] docs/method.md: which one a study uses.
 // Both give the same lifetime when acceptance is monotone in n_e (a lifetime accepted implies every
 // shorter one is).
 // A static time axis (N <= 1), or a record created at or after the last keyframe, gets ONE
@@ -130,6 +132,22 @@ struct TemporalRecord {
 
 namespace temporal_detail {
 enum class ModelTest { passed, failed, untested };
+// K_max (at least one step), and the last keyframe a record starting at n_s may reach: min(n_s + K_max, N - 1).
+inline int maxSteps(const LifetimeParams& lp) { return lp.max_steps < 1 ? 1 : lp.max_steps; }
+inline int lifetimeCap(const TimeAxis& axis, int n_s, const LifetimeParams& lp) {
+  const int last = axis.size() - 1, c = n_s + maxSteps(lp);
+  return c < last ? c : last;
+}
+// The direct evaluation a photometric check compares with: eval.value(t) where the evaluator has
+// one (a cheaper evaluation exact in what `error` reads, e.g. the irradiance without the zone and
+// gradients), else the full eval(t).
+template <class EvalFn>
+auto checkValue(EvalFn& eval, double t) {
+  if constexpr (requires { eval.value(t); })
+    return eval.value(t);
+  else
+    return eval(t);
+}
 // R_m, R_e for the current n_e, and the photometric test.
 template <class P, class EvalFn, class ErrorFn>
 ModelTest fillAndTest(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn& eval,
@@ -148,7 +166,7 @@ ModelTest fillAndTest(const TimeAxis& axis, TemporalRecord<P>& r, const Lifetime
   for (int j = 0; j < m; ++j) {
     const double t = r.t_s + (r.t_e - r.t_s) * (2.0 * j + 1.0) / (2.0 * m);
     if (t == r.t_m) continue;  // a node: exact by construction
-    const P direct = eval(t);
+    const P direct = checkValue(eval, t);
     if (cost) ++cost->evaluations;
     if (!(error(r.at(t), direct) <= lp.rho)) return ModelTest::failed;
   }
@@ -178,8 +196,8 @@ template <class P, class EvalFn, class VisibleFn, class ErrorFn>
 int grow(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, EvalFn& eval, VisibleFn& visible,
          ErrorFn& error, TemporalRecordCost* cost) {
   const int N = axis.size();
-  const int kmax = lp.max_steps < 1 ? 1 : lp.max_steps;
-  const int cap = r.n_s + kmax < N - 1 ? r.n_s + kmax : N - 1;
+  const int kmax = maxSteps(lp);
+  const int cap = lifetimeCap(axis, r.n_s, lp);
   int gained = 0;
   while (r.n_e < cap) {
     TemporalRecord<P> trial = r;
@@ -200,7 +218,8 @@ int grow(const TimeAxis& axis, TemporalRecord<P>& r, const LifetimeParams& lp, E
 }  // namespace temporal_detail
 
 // Creates the record needed at an instant of segment n_s = axis.segmentOf(t) (t_static: the time
-// used when the axis is empty). eval(t) -> P evaluates a primary record at the record's position;
+// used when the axis is empty). eval(t) -> P evaluates a primary record at the record's position
+// (and eval.value(t), if eval has it, what the photometric checks compare: checkValue above);
 // visible(const P& r_start, double t) -> bool says whether it is (potentially) visible to the
 // observer at t; error(const P& predicted, const P& direct) -> double is the relative error.
 template <class P, class EvalFn, class VisibleFn, class ErrorFn>
@@ -213,7 +232,7 @@ TemporalRecord<P> createTemporalRecord(const TimeAxis& axis, int n_s, double t_s
   r.t_s = N == 0 ? t_static : axis[r.n_s];
   r.r_s = eval(r.t_s);
   if (cost) ++cost->evaluations;
-  const int kmax = lp.max_steps < 1 ? 1 : lp.max_steps;
+  const int kmax = temporal_detail::maxSteps(lp);
   if (N <= 1 || r.n_s >= N - 1) {  // static: one primary record, valid onwards
     r.n_e = r.n_s;
     r.t_m = r.t_e = r.t_s;
@@ -229,14 +248,13 @@ TemporalRecord<P> createTemporalRecord(const TimeAxis& axis, int n_s, double t_s
     if (test != temporal_detail::ModelTest::failed) {
       temporal_detail::grow(axis, r, lp, eval, visible, error, cost);
     } else {
-      temporal_detail::countNotGranted(axis, r, r.n_s + kmax < N - 1 ? r.n_s + kmax : N - 1, lp, visible, cost);
+      temporal_detail::countNotGranted(axis, r, temporal_detail::lifetimeCap(axis, r.n_s, lp), lp, visible, cost);
       r.open = false;
     }
     return r;
   }
-  r.n_e = r.n_s + kmax;
+  r.n_e = temporal_detail::lifetimeCap(axis, r.n_s, lp);
   r.open = r.n_s + kmax > N - 1;  // clipped by the last known keyframe
-  if (r.n_e > N - 1) r.n_e = N - 1;
   if (lp.adapt_visibility)
     while (r.n_e > r.n_s + 1 && !visible(r.r_s, axis[r.n_e])) {
       --r.n_e;

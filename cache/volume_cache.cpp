@@ -398,7 +398,8 @@ void VolumeCache::coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma
   }
 }
 
-bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays) const {
+bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays,
+                                bool value_only) const {
   const MediaList& media = scene_.media;
   const float time = params_.time;
   TrackingRng rng(hashCombine(params_.seed ^ 0x564f4c5245434fULL, key), 3);
@@ -467,7 +468,8 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
       lum_sq += double(y) * y;
       ++nsamp;
       phi_ind += (L + Lss) * w4pi;
-      if (!Lss.isBlack()) {  // the single scattering: a volume-indirect source at its point
+      // value_only: the sums above and the geometry below, no sources (they feed only the fits).
+      if (!Lss.isBlack() && !value_only) {  // the single scattering: a volume-indirect source at its point
         if (!params_.volume_source_gradients) {
           set.frozen += Lss * w4pi;
         } else {
@@ -504,6 +506,7 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
         const float wb = float(n) * kInv4Pi / (float(n) * kInv4Pi + float(M) * pl);
         const Spectrum c = fe.Le * (w4pi * wb);
         phi_direct += c;
+        if (value_only) continue;  // no sources (and nothing else is left for this direction)
         EqSource e;
         e.s.kind = VolumeSourceKind::Direct;
         e.s.light = -2;  // Lambertian emitter point, no light-profile re-evaluation
@@ -518,7 +521,7 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
         e.tau_ref = tau;
         set.src.push_back(e);
       }
-      if (fe.kind == FirstEvent::None || L.isBlack()) continue;
+      if (value_only || fe.kind == FirstEvent::None || L.isBlack()) continue;
       EqSource e;
       e.s.kind = fe.kind == FirstEvent::Surface ? VolumeSourceKind::SurfaceIndirect : VolumeSourceKind::VolumeIndirect;
       if (e.s.kind == VolumeSourceKind::VolumeIndirect && !params_.volume_source_gradients) {
@@ -540,6 +543,15 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
     const double var = std::max(0.0, lum_sq / std::max(nsamp, 1) - mean * mean) / std::max(nsamp - 1, 1);
     const double tot = luminanceOf(R.phi);
     R.phi_stderr_rel = tot > 0 ? float(std::sqrt(var) * nsamp / tot) : 0.0f;
+  }
+  if (value_only) {  // phi only: no zone, no gradients (see the header)
+    for (int a = 0; a < kVolumeAxes; ++a) {
+      R.len[a] = rmin_;
+      R.G1[a] = R.G2[a] = Spectrum(0.0f);
+    }
+    if (!R.isFinite()) return false;
+    *out = R;
+    return true;
   }
   // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it.
   float init[kVolumeAxes];

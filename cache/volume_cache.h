@@ -141,7 +141,11 @@ class VolumeCache {
                const SurfaceTermFn& surface, VolumeCacheStats* st) const;
 
   // One record at x (deterministic for (seed, key)); false if it is not finite.
-  bool computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays) const;
+  // value_only: phi and phi_stderr_rel only (bit-identical to the full record's), no equivalent
+  // sources, axis fits or zone (lengths rmin, gradients 0): what the spatio-temporal photometric
+  // test compares (cache/temporal_record.h), at a fraction of the cost (the fits' optical-depth
+  // marches are ~90 % of a record). Such a record is never to be inserted.
+  bool computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, uint64_t* rays, bool value_only = false) const;
   // Interpolated fluence at p from the records (false if no zone covers p).
   bool fluence(const Vec3& p, Spectrum* phi) const;
   void insert(VolumeRecord r, uint64_t key = 0);

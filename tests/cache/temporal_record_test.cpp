@@ -196,6 +196,65 @@ TEST_P(LifetimeSearch, ASingleStepNeedsNoChecksWhenFadesHold) {
   EXPECT_GE(r2.n_e, 1);
 }
 
+// A payload that remembers whether it came from a full evaluation.
+struct TaggedPayload {
+  double v = 0;
+  bool full = true;
+};
+}  // namespace
+template <>
+struct TemporalTraits<TaggedPayload> {
+  static TaggedPayload combine(const TaggedPayload& a, double ca, const TaggedPayload& b, double cb,
+                               const TaggedPayload& c, double cc) {
+    return {ca * a.v + cb * b.v + cc * c.v, a.full && b.full && c.full};
+  }
+};
+namespace {
+// An evaluator with a value-only evaluation (cache/temporal_record.h checkValue), counting both.
+template <class F>
+struct ValueEval {
+  F f;
+  int* n_full;
+  int* n_value;
+  TaggedPayload operator()(double t) const {
+    ++*n_full;
+    return {f(t), true};
+  }
+  TaggedPayload value(double t) const {
+    ++*n_value;
+    return {f(t), false};
+  }
+};
+
+TEST_P(LifetimeSearch, ChecksUseTheValueOnlyEvaluationAndNodesTheFullOne) {
+  // The same lifetimes and nodes as with full evaluations everywhere; every check is value-only,
+  // every node full. f follows the quadratic over two steps only (rho 8 %), so the search runs
+  // checks that pass and checks that fail.
+  const TimeAxis ax({0, 1, 2, 3, 4, 5, 6});
+  auto f = [](double t) { return 2.0 + std::sin(1.1 * t); };
+  LifetimeParams lp = params();
+  lp.rho = 0.08;
+  auto err = [](const TaggedPayload& p, const TaggedPayload& d) { return std::fabs(p.v - d.v) / std::fabs(d.v); };
+  auto vis = [](const TaggedPayload&, double) { return true; };
+  int full_only = 0;
+  auto plain = [&](double t) {
+    ++full_only;
+    return TaggedPayload{f(t), true};
+  };
+  const auto ref = createTemporalRecord<TaggedPayload>(ax, 1, 0.0, lp, plain, vis, err);
+  int full = 0, value = 0;
+  ValueEval<decltype(f)> ev{f, &full, &value};
+  const auto r = createTemporalRecord<TaggedPayload>(ax, 1, 0.0, lp, ev, vis, err);
+  EXPECT_GT(ref.n_e, ref.n_s + 1);  // lived more than one step: checks were run and passed
+  EXPECT_EQ(r.n_e, ref.n_e);
+  EXPECT_EQ(r.model_ok, ref.model_ok);
+  EXPECT_EQ(r.r_m.v, ref.r_m.v);
+  EXPECT_EQ(r.r_e.v, ref.r_e.v);
+  EXPECT_TRUE(r.r_s.full && r.r_m.full && r.r_e.full);
+  EXPECT_GT(value, 0);
+  EXPECT_EQ(full + value, full_only);  // each check moved from a full to a value-only evaluation
+}
+
 // Point light of intensity I at distance d in smoke whose extinction at the keyframes varies
 // quadratically in time, sigma(T_n) = s0 + s1 T_n + s2 T_n^2, blended linearly between keyframes
 // (core/media.h): fluence phi = I exp(-sigma d) / d^2, axis lengths d_k = 1 / (sigma + 0.2)

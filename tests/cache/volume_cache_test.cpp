@@ -50,6 +50,27 @@ TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
   EXPECT_EQ(img[0].pixels, img[1].pixels);
 }
 
+TEST(VolumeCache, ValueOnlyRecordHasTheFullRecordsFluenceAndCostsFewerRays) {
+  // What the spatio-temporal photometric checks compare: phi (and its error) bit for bit, without
+  // the equivalent sources, axis fits and zone.
+  const Scene sc = testing::mediumRoomBlack(8, 0.45f, 0.5f, 0.5f);
+  const RayTracer tracer(sc);
+  VolumeCacheParams p = fastParams();
+  const VolumeCache cache(sc, tracer, p);
+  const Vec3 xs[2] = {{2.0f, 1.0f, 2.0f}, {0.6f, 1.8f, 3.1f}};
+  for (int i = 0; i < 2; ++i) {
+    VolumeRecord full, value;
+    uint64_t rf = 0, rv = 0;
+    ASSERT_TRUE(cache.computeRecord(xs[i], 11 + i, &full, &rf));
+    ASSERT_TRUE(cache.computeRecord(xs[i], 11 + i, &value, &rv, true));
+    ASSERT_GT(photometric(full.phi), 0.0);
+    EXPECT_EQ(std::memcmp(&full.phi, &value.phi, sizeof(Spectrum)), 0) << i;
+    EXPECT_EQ(full.phi_stderr_rel, value.phi_stderr_rel) << i;
+    EXPECT_TRUE(value.isFinite());
+    EXPECT_LT(rv, rf) << i;  // no axis rays, no shadow rays of the fits
+  }
+}
+
 TEST(VolumeCache, EmptyOrBlackMediumAddsNoRecords) {
   for (int which = 0; which < 2; ++which) {
     Scene sc = testing::mediumRoomBlack(12);
