@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <type_traits>
 #include <utility>
 
@@ -110,25 +111,34 @@ size_t SpatioTemporalAric::memoryBytes() const {
          vol_key_.capacity() * sizeof(uint64_t);
 }
 
-const Camera* SpatioTemporalAric::cameraAt(double t) const {
-  const StudyInstant* best = nullptr;
+template <class SeenFn>
+bool SpatioTemporalAric::seenAtEnd(double t, SeenFn&& seen) const {
+  if (path_.empty()) return true;  // no observer path known (e.g. a keyframe added to the daemon): keep the lifetime
+  const int k = axis_.segmentOf(t);
+  const double lo = k > 0 ? axis_[k - 1] : -std::numeric_limits<double>::infinity();
+  bool any = false;
+  for (const auto& in : path_)
+    if (in.time > lo && in.time <= t) {
+      any = true;
+      if (seen(in.camera)) return true;
+    }
+  if (any) return false;
+  const StudyInstant* best = nullptr;  // no instant in the step: the one nearest t
   for (const auto& in : path_)
     if (!best || std::fabs(in.time - t) < std::fabs(best->time - t)) best = &in;
-  return best ? &best->camera : nullptr;
+  return seen(best->camera);
 }
 
 bool SpatioTemporalAric::surfaceVisible(const AricRecord& r, double t) const {
-  const Camera* c = cameraAt(t);
-  if (!c) return true;  // no observer path known (e.g. a keyframe added to the daemon): keep the lifetime
-  if (!inFrustum(*c, r.p, kFrustumMargin)) return false;
-  if (dot(r.n, c->position - r.p) <= 0) return false;  // seen from behind
-  return tracer_.visible(c->position, spawnOriginTowards(r.p, r.n, c->position));
+  return seenAtEnd(t, [&](const Camera& c) {
+    if (!inFrustum(c, r.p, kFrustumMargin)) return false;
+    if (dot(r.n, c.position - r.p) <= 0) return false;  // seen from behind
+    return tracer_.visible(c.position, spawnOriginTowards(r.p, r.n, c.position));
+  });
 }
 
 bool SpatioTemporalAric::volumeVisible(const VolumeRecord& r, double t) const {
-  const Camera* c = cameraAt(t);
-  if (!c) return true;
-  return inFrustum(*c, r.p, kFrustumMargin) && tracer_.visible(c->position, r.p);
+  return seenAtEnd(t, [&](const Camera& c) { return inFrustum(c, r.p, kFrustumMargin) && tracer_.visible(c.position, r.p); });
 }
 
 AricRecord SpatioTemporalAric::evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t,

@@ -78,7 +78,12 @@ class SpatioTemporalAric {
   AricRecord evalSurface(const Vec3& p, const Vec3& n, float floor, uint64_t key, double t, uint64_t* rays,
                          bool value_only = false) const;
   VolumeRecord evalVolume(const Vec3& x, uint64_t key, double t, uint64_t* rays, bool value_only = false) const;
-  const Camera* cameraAt(double t) const;
+  // The lifetime's visibility test at T_e = t ([choice] docs/method.md): whether seen(camera) holds
+  // for the observer at some study instant of the keyframe step ending at t, (T_{e-1}, T_e] (the
+  // step the lifetime would add; the instant nearest t if the path has none there; true without a
+  // path).
+  template <class SeenFn>
+  bool seenAtEnd(double t, SeenFn&& seen) const;
   bool surfaceVisible(const AricRecord& r, double t) const;
   bool volumeVisible(const VolumeRecord& r, double t) const;
   // The plain caches holding the records alive at t (fully valid only: for the fills).

@@ -176,6 +176,42 @@ TEST(SpatioTemporalAric, VisibilityShortensLifetimesBehindATurningObserver) {
   EXPECT_LT(still.cut_visibility, still.records / 10);
 }
 
+TEST(SpatioTemporalAric, ARecordSeenDuringTheStepLivesThroughIt) {
+  // The observer looks ahead at t = 0, 10 and 15 and turns round on the spot at 20 (a keyframe)
+  // and 30, so that everything made at t = 0 is behind it: the records of t = 0 are seen during
+  // the step (10, 20] though not at T_e = 20 itself, so they keep that step (the step's instants
+  // are the observer at T_e); none keeps the step (20, 30]. Their creation does not depend on the
+  // later views, so each record's lifetime is exactly min(its lifetime for an observer that never
+  // turns, 2 steps).
+  const Scene sc = testing::smokeRoomKeyframed(8, kTimes, kSigma);
+  const RayTracer tracer(sc);
+  Camera ahead = sc.camera;
+  ahead.position = {2.0f, 1.5f, 3.5f};
+  ahead.look_at = {2.0f, 1.3f, 0.0f};
+  Camera behind = ahead;
+  behind.look_at = {2.0f, 1.3f, 8.0f};
+  auto lifetimes = [&](const std::vector<StudyInstant>& in) {
+    auto state = makeCacheState();
+    nlohmann::json summary;
+    const auto b = buildSpatioTemporal(sc, tracer, in, settings(), params(), state.get(), {}, &summary);
+    const SpatioTemporalAric& c = *state->temporal;
+    std::vector<int> n_e;  // the records of t = 0 come first
+    for (int i = 0; i < b[0]["surface_records_created"].get<int>(); ++i) n_e.push_back(c.surfaceRecord(size_t(i)).n_e);
+    for (int i = 0; i < b[0]["volume_records_created"].get<int>(); ++i) n_e.push_back(c.volumeRecord(size_t(i)).n_e);
+    return n_e;
+  };
+  const std::vector<int> turn = lifetimes({{0, ahead}, {10, ahead}, {15, ahead}, {20, behind}, {30, behind}});
+  const std::vector<int> still = lifetimes({{0, ahead}, {10, ahead}, {15, ahead}, {20, ahead}, {30, ahead}});
+  ASSERT_EQ(turn.size(), still.size());
+  ASSERT_GT(turn.size(), 0u);
+  int two_steps = 0;
+  for (size_t i = 0; i < turn.size(); ++i) {
+    EXPECT_EQ(turn[i], std::min(still[i], 2)) << i;
+    two_steps += turn[i] == 2;
+  }
+  EXPECT_GE(two_steps, int(turn.size()) / 2);  // photometry lets most live two steps here
+}
+
 // The daemon's case: a cache built over keyframes 0-20, then keyframe 30 appended to the scene's
 // smoke. The open records are extended, the new instant creates far fewer records than a fresh
 // build, and its frame at t = 25 is as accurate (against the converged path tracer) as the one of
