@@ -141,12 +141,18 @@ TEST(SpatioTemporalAric, IdenticalForOneAndTwoThreads) {
 // the records created at t = 0 are not visible to the camera at later keyframes, so the visibility
 // test cuts their lifetime to one keyframe step (two steps cut from the three the axis allows);
 // with an observer who keeps looking, visibility cuts nothing (photometry may still cut).
+// The observer of the visibility tests: in the smoke room at z = 3.5, looking at the z = 0 wall.
+Camera lookingAhead(const Scene& sc) {
+  Camera c = sc.camera;
+  c.position = {2.0f, 1.5f, 3.5f};
+  c.look_at = {2.0f, 1.3f, 0.0f};
+  return c;
+}
+
 TEST(SpatioTemporalAric, VisibilityShortensLifetimesBehindATurningObserver) {
   const Scene sc = testing::smokeRoomKeyframed(8, kTimes, kSigma);
   const RayTracer tracer(sc);
-  Camera ahead = sc.camera;
-  ahead.position = {2.0f, 1.5f, 3.5f};
-  ahead.look_at = {2.0f, 1.3f, 0.0f};
+  const Camera ahead = lookingAhead(sc);
   Camera behind = ahead;
   behind.position = {2.0f, 1.5f, 0.5f};
   behind.look_at = {2.0f, 1.3f, 4.0f};
@@ -185,9 +191,7 @@ TEST(SpatioTemporalAric, ARecordSeenDuringTheStepLivesThroughIt) {
   // turns, 2 steps).
   const Scene sc = testing::smokeRoomKeyframed(8, kTimes, kSigma);
   const RayTracer tracer(sc);
-  Camera ahead = sc.camera;
-  ahead.position = {2.0f, 1.5f, 3.5f};
-  ahead.look_at = {2.0f, 1.3f, 0.0f};
+  const Camera ahead = lookingAhead(sc);
   Camera behind = ahead;
   behind.look_at = {2.0f, 1.3f, 8.0f};
   auto lifetimes = [&](const std::vector<StudyInstant>& in) {
