@@ -4,7 +4,15 @@
 // Also reported: the error away from emitters (pixels > 2 px from any pixel centre that sees one),
 // since a visible light panel dominates the whole-image luminance relRMSE with its edge pixels'
 // camera-sample noise (docs/method.md). Caches render at --cache-spp camera samples per pixel.
-//   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR] [--scenes cornell,spot]
+// Scene "haze" (issue 7 "Baseline"): a closed black room in a homogeneous medium, sigma_s = sigma_a
+// = 0.225 1/m (the seed's record-count comparison), ARIC with adaptive vs spherical volume zones
+// (sphere-min, sphere-harmonic) at chi 0.15 / 0.05 / 0.01, and the volume records each zone kind
+// needs at the adaptive zones' error (log-log interpolation between its chi points). Scene
+// "corridor": the same zone sweep on scenes/smoke-corridor (the scene's view).
+//   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
+//                  [--scenes cornell,spot,haze,corridor] [--chis 0.15,0.05,0.01] [--sphere-a 0.2,...]
+// (--sphere-a: Ward's a of the spherical zones, radius a R; one series per value.)
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -19,6 +27,7 @@
 #include "core/image_compare.h"
 #include "core/film.h"
 #include "core/geometry.h"
+#include "core/media.h"
 #include "core/scene_loader.h"
 
 using namespace smokevis;
@@ -65,6 +74,43 @@ Scene spotScene(int size) {
   return s;
 }
 
+// A closed 4 x 3 x 4 m room with black walls (the image is the medium's in-scattering alone, so
+// the error is the volume records'), a 300 cd point light at (3.3, 2.7, 3.3) in clear air above a
+// homogeneous isotropic medium filling the room below 2.2 m, sigma_t = 0.45 1/m, albedo 0.5:
+// sigma_s = sigma_a = 0.225 1/m (tests/cache/volume_test_scenes.h mediumRoomBlack).
+Scene hazeScene(int size) {
+  Scene s;
+  s.materials.push_back(Material{"black", Spectrum(0.0f)});
+  const float X = 4, Y = 3, Z = 4;
+  s.addQuad({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0}, 0);
+  s.addQuad({0, 0, Z}, {0, Y, Z}, {X, Y, Z}, {X, 0, Z}, 0);
+  s.addQuad({0, 0, 0}, {0, 0, Z}, {X, 0, Z}, {X, 0, 0}, 0);
+  s.addQuad({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z}, 0);
+  s.addQuad({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z}, 0);
+  s.addQuad({X, 0, 0}, {X, 0, Z}, {X, Y, Z}, {X, Y, 0}, 0);
+  Light l;
+  l.kind = LightKind::Point;
+  l.name = "point";
+  Spectrum a = illuminantA();
+  l.spectrum = a * float(1.0 / photometric(a));
+  l.position = {3.3f, 2.7f, 3.3f};
+  l.intensity_cd = 300.0;
+  s.lights.push_back(l);
+  Bounds3 box;
+  box.expand({0, 0, 0});
+  box.expand({X, 2.2f, Z});
+  auto m = Medium::homogeneousBox("haze", box, 0.45f);
+  m->setAlbedo(Spectrum(0.5f));
+  s.media.push_back(m);
+  s.camera.position = {3.6f, 1.5f, 3.6f};
+  s.camera.look_at = {1.0f, 1.3f, 0.8f};
+  s.camera.up = {0, 1, 0};
+  s.camera.vfov_degrees = 60;
+  s.camera.width = s.camera.height = size;
+  s.name = "haze-room";
+  return s;
+}
+
 // Luminance relRMSE, sqrt(sum (a - r)^2 / sum r^2) (core/image_compare.h).
 double relRmse(const Image& a, const Image& ref) { return luminanceRelRMSE(a, ref); }
 
@@ -96,15 +142,20 @@ std::vector<uint8_t> nearEmitters(const Scene& scene, const RayTracer& tracer) {
 }
 
 struct Row {
-  std::string scene, method, setting;
+  std::string scene, method, setting;  // method: the series (aric volume zones: "aric-sphere-min", ...)
   double records = 0, fill = 0, render = 0, total = 0, err = 0, err_ne = 0;
+  double volume_records = 0, memory = 0, volume_record_bytes = 0, chi = 0;
 };
 
-// Log-log scatter plot: x = total seconds, y = relRMSE; one colour per method, points joined.
-void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::string& path, bool away) {
+// Log-log scatter plot: x = Row::*x (total seconds, or volume records), y = relRMSE; one colour per
+// series, points joined.
+void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::string& path, bool away,
+          double Row::*xof = &Row::total) {
   std::vector<Row> rows = rows_in;
-  if (away)
-    for (Row& r : rows) r.err = r.err_ne;
+  for (Row& r : rows) {
+    if (away) r.err = r.err_ne;
+    r.total = r.*xof;
+  }
   const int W = 640, H = 480, m = 50;
   std::vector<unsigned char> rgb(size_t(W) * H * 3, 255);
   double xmin = 1e30, xmax = 0, ymin = 1e30, ymax = 0;
@@ -132,11 +183,12 @@ void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::
   line(m, H - m, W - m, H - m, black);
   line(m, m, m, H - m, black);
   const std::map<std::string, std::array<unsigned char, 3>> col = {
-      {"pt", {0, 0, 0}}, {"aric", {220, 30, 30}}, {"mdic", {30, 90, 220}}, {"hmdic", {30, 170, 60}}};
+      {"pt", {0, 0, 0}},           {"aric", {220, 30, 30}},           {"mdic", {30, 90, 220}},
+      {"hmdic", {30, 170, 60}},    {"aric-sphere-min", {30, 90, 220}}, {"aric-sphere-harmonic", {30, 170, 60}}};
   for (const auto& [meth, c] : col) {
     double px = -1, py = -1;
     for (const Row& r : rows) {
-      if (r.scene != scene || r.method != meth || !(r.err > 0)) continue;
+      if (r.scene != scene || r.method != meth || !(r.err > 0) || !(r.total > 0)) continue;
       const double x = X(r.total), y = Y(r.err);
       for (int dy = -3; dy <= 3; ++dy)
         for (int dx = -3; dx <= 3; ++dx) put(int(x) + dx, int(y) + dy, c.data());
@@ -146,11 +198,30 @@ void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::
   }
   writePngRgb8(rgb, W, H, path);
 }
+
+// Volume records series `method` needs at relRMSE e: log-log interpolation between the two
+// consecutive points (in record order) that bracket e, the first such pair; NaN if none does.
+double recordsAtError(const std::vector<Row>& rows, const std::string& scene, const std::string& method, double e) {
+  std::vector<const Row*> pts;
+  for (const Row& r : rows)
+    if (r.scene == scene && r.method == method && r.err > 0 && r.volume_records > 0) pts.push_back(&r);
+  std::sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->volume_records < b->volume_records; });
+  for (size_t i = 0; i + 1 < pts.size(); ++i) {
+    const double e0 = pts[i]->err, e1 = pts[i + 1]->err;
+    if ((e - e0) * (e - e1) > 0 || e0 == e1) continue;
+    const double t = (std::log(e) - std::log(e0)) / (std::log(e1) - std::log(e0));
+    return std::exp(std::log(pts[i]->volume_records) +
+                    t * (std::log(pts[i + 1]->volume_records) - std::log(pts[i]->volume_records)));
+  }
+  for (const Row* r : pts)
+    if (r->err == e) return r->volume_records;
+  return std::nan("");
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
-  std::string out = ".", scenes = "cornell,spot";
+  std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -158,15 +229,36 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--cache-spp")) cache_spp = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--scenes")) scenes = argv[i + 1];
+    if (!std::strcmp(argv[i], "--chis")) chis = argv[i + 1];
+    if (!std::strcmp(argv[i], "--sphere-a")) sphere_as = argv[i + 1];
   }
+  auto numbers = [](const std::string& list) {
+    std::vector<double> v;
+    for (size_t at = 0; at < list.size();) {
+      const size_t end = std::min(list.find(',', at), list.size());
+      v.push_back(std::atof(list.substr(at, end - at).c_str()));
+      at = end + 1;
+    }
+    return v;
+  };
+  const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as);
   std::vector<Row> rows;
   std::ofstream csv(out + "/cache_vs_error.csv");
-  csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters\n";
-  for (const std::string name : {"cornell", "spot"}) {
+  csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters,"
+         "volume_records,cache_memory_bytes,bytes_per_volume_record\n";
+  for (const std::string name : {"cornell", "spot", "haze", "corridor"}) {
     if (scenes.find(name) == std::string::npos) continue;
-    Scene scene = name == "cornell" ? loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/cornell-box/scene.json")
-                                    : spotScene(size);
+    const bool zones = name == "haze" || name == "corridor";  // the volume-zone sweep
+    Scene scene = name == "spot"   ? spotScene(size)
+                  : name == "haze" ? hazeScene(size)
+                                   : loadScene(std::string(SMOKEVIS_SOURCE_DIR) +
+                                               (name == "cornell" ? "/scenes/cornell-box/scene.json"
+                                                                  : "/scenes/smoke-corridor/scene.json"));
     if (name == "cornell") scene.camera.width = scene.camera.height = size;
+    if (name == "corridor") {  // keep the view's aspect ratio
+      scene.camera.height = std::max(1, int(std::lround(double(size) * scene.camera.height / scene.camera.width)));
+      scene.camera.width = size;
+    }
     RayTracer tracer(scene);
     const std::vector<uint8_t> near = nearEmitters(scene, tracer);
     RenderSettings rs;
@@ -185,29 +277,85 @@ int main(int argc, char** argv) {
       ref = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
       writeSpectralExr(ref, ref_path);
     }
-    auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p) {
+    auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
+                   const std::string& series = "") {
       RenderSettings r = rs;
       r.spp = spp;
       const MethodResult res = renderWithMethod(m, scene, tracer, scene.camera, r, p);
       Row row;
       row.scene = name;
-      row.method = m;
+      row.method = series.empty() ? m : series;
       row.setting = setting;
       row.records = res.stats.value("records", 0.0);
+      row.volume_records = res.stats.value("volume_records", 0.0);
+      row.memory = res.stats.value("cache_memory_bytes", 0.0);
+      row.volume_record_bytes = res.stats.value("bytes_per_volume_record", 0.0);
+      row.chi = p.chi;
       row.fill = res.stats.value("fill_seconds", 0.0);
       row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
       row.total = res.stats.value("wall_seconds", 0.0);
       row.err = relRmse(res.image, ref);
       row.err_ne = relRmseMasked(res.image, ref, near);
       rows.push_back(row);
-      csv << name << ',' << m << ',' << setting << ',' << row.records << ',' << row.fill << ',' << row.render << ','
-          << row.total << ',' << row.err << ',' << row.err_ne << std::endl;
+      csv << name << ',' << row.method << ',' << setting << ',' << row.records << ',' << row.fill << ','
+          << row.render << ',' << row.total << ',' << row.err << ',' << row.err_ne << ',' << row.volume_records << ','
+          << row.memory << ',' << row.volume_record_bytes << std::endl;
       std::printf(
-          "%-8s %-6s %-16s records %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away from emitters "
-          "%.4f)\n",
-          name.c_str(), m.c_str(), setting.c_str(), row.records, row.fill, row.render, row.total, row.err, row.err_ne);
+          "%-8s %-20s %-16s records %6.0f volume %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away "
+          "from emitters %.4f) memory %.2f MB\n",
+          name.c_str(), row.method.c_str(), setting.c_str(), row.records, row.volume_records, row.fill, row.render,
+          row.total, row.err, row.err_ne, row.memory / 1e6);
       std::fflush(stdout);
     };
+    if (zones) {
+      // The reference's own noise: a second reference, another seed (reported, not subtracted).
+      RenderSettings r2 = rs;
+      r2.seed = 98;
+      const Image ref2 = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
+      std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f)\n",
+                  name.c_str(), ref_spp, relRmse(ref2, ref), relRmse(ref2, ref) / std::sqrt(2.0));
+      for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+      for (VolumeZone z : kVolumeZones)
+        for (double a : z == VolumeZone::Adaptive ? std::vector<double>{0.2} : a_values)
+          for (double chi : chi_values) {
+            CacheParams p;
+            p.chi = chi;
+            p.a = a;  // the spheres' radius a R (the adaptive zones do not use it)
+            p.volume_zone = z;
+            const bool many_a = z != VolumeZone::Adaptive && a_values.size() > 1;
+            const std::string series = z == VolumeZone::Adaptive ? "aric"
+                                       : std::string("aric-") + volumeZoneName(z) +
+                                             (many_a ? " a=" + std::to_string(a).substr(0, 4) : "");
+            run("aric",
+                std::string(volumeZoneName(z)) + (z == VolumeZone::Adaptive ? "" : " a=" + std::to_string(a).substr(0, 4)) +
+                    " chi=" + std::to_string(chi).substr(0, 5),
+                cache_spp, p, series);
+          }
+      // Records at equal error: for each adaptive point, the records each spherical kind needs at
+      // that relRMSE, and the ratio adaptive / sphere (the target: <= 2/3 against sphere-harmonic).
+      for (const Row& a : rows) {
+        if (a.scene != name || a.method != "aric") continue;
+        std::printf("%-8s equal error %.4f: adaptive %.0f volume records (chi %.3g)", name.c_str(), a.err,
+                    a.volume_records, a.chi);
+        std::vector<std::string> spheres;
+        for (const Row& r : rows)
+          if (r.scene == name && r.method.rfind("aric-", 0) == 0 &&
+              std::find(spheres.begin(), spheres.end(), r.method) == spheres.end())
+            spheres.push_back(r.method);
+        for (const std::string& sm : spheres) {
+          const char* s = sm.c_str();
+          const double n = recordsAtError(rows, name, s, a.err);
+          std::printf(", %s %s", s + 5, std::isfinite(n) ? (std::to_string(int(std::lround(n))) + " (adaptive/sphere " +
+                                                              std::to_string(a.volume_records / n).substr(0, 5) + ")")
+                                                                 .c_str()
+                                                           : "outside its error range");
+        }
+        std::printf("\n");
+      }
+      plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
+      plot(rows, name, out + "/cache_vs_error_" + name + "_records.png", false, &Row::volume_records);
+      continue;
+    }
     for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
     for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {
       CacheParams p;

@@ -35,6 +35,8 @@ void validate(const CacheParams& p) {
   if (p.record_samples < 12) throw InputError("", "record-samples", "need at least 12 hemisphere samples per record");
   if (p.rmin > 0 && p.rmax > 0 && p.rmax < p.rmin) throw InputError("", "rmax", "must be >= rmin");
   if (!(p.chi > 0) || !std::isfinite(p.chi)) throw InputError("", "chi", "must be a finite number > 0 (e.g. 0.05)");
+  if (p.volume_zone > VolumeZone::SphereHarmonic)
+    throw InputError("", "volume-zone", std::string("must be one of ") + kVolumeZoneNames);
 }
 
 std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {

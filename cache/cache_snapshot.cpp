@@ -18,6 +18,7 @@ static_assert(sizeof(AricRecord) == 5504, "AricRecord changed: update its fields
 static_assert(sizeof(VolumeRecord) == 6168, "VolumeRecord changed: update its fields() in cache/record_codec.h");
 static_assert(sizeof(VolumeCacheParams) == 72, "VolumeCacheParams changed: update the aric.volume codec");
 static_assert(sizeof(LifetimeParams) == 24, "LifetimeParams changed: update the aric.spatiotemporal codec");
+// (CacheParams::volume_zone, a u8 after grow_lifetimes, took padding: 96 bytes with it and without.)
 static_assert(sizeof(CacheParams) == 96, "CacheParams changed: update the aric.spatiotemporal codec");
 static_assert(sizeof(RenderSettings) == 24, "RenderSettings changed: update the aric.spatiotemporal codec");
 
@@ -94,16 +95,19 @@ void requireScene(const SnapshotScene& sc, RecordReader& r) {
 }
 
 // ---- aric.volume: VolumeCacheParams, then the records in id order ------------------------------
-constexpr uint32_t kVolumePayloadVersion = 1;
+// 2: VolumeCacheParams::sphere_a after render_step. Layout 1 is still read, with sphere_a = 1 (its
+// spherical zones had the radius R itself). (sphere_a took padding: the struct stays 72 bytes.)
+constexpr uint32_t kVolumePayloadVersion = 2;
 
 template <class IO, class P>
   requires FieldsOf<P, VolumeCacheParams>
-void fields(IO& io, P& p) {
+void fields(IO& io, P& p, uint32_t version = kVolumePayloadVersion) {
   for (auto* v : {&p.chi, &p.rho, &p.medium_variation, &p.rmin, &p.rmax}) io.field(*v);
   for (auto* v : {&p.record_samples, &p.direct_samples, &p.fit_samples, &p.fill_stride, &p.fill_steps,
                   &p.probe_samples, &p.max_rounds})
     io.field(*v);
   io.field(p.render_step);
+  if (version >= 2) io.field(p.sphere_a);
   io.field(p.zone);
   io.field(p.volume_source_gradients);
   io.field(p.time);
@@ -111,9 +115,9 @@ void fields(IO& io, P& p) {
 }
 void checkVolumeParams(RecordReader& r, const VolumeCacheParams& p) {
   if (p.zone > VolumeCacheParams::Zone::SphereHarmonic) r.fail("volume zone kind out of range");
-  for (float v : {p.chi, p.rho, p.medium_variation, p.rmin, p.rmax, p.render_step, p.time})
+  for (float v : {p.chi, p.rho, p.medium_variation, p.rmin, p.rmax, p.render_step, p.sphere_a, p.time})
     if (!std::isfinite(v)) r.fail("volume cache parameters not finite");
-  if (!(p.chi > 0) || p.record_samples < 1 || p.direct_samples < 0 || p.fit_samples < 1 || p.fill_stride < 1 ||
+  if (!(p.chi > 0) || !(p.sphere_a > 0) || p.record_samples < 1 || p.direct_samples < 0 || p.fit_samples < 1 || p.fill_stride < 1 ||
       p.fill_steps < 1 || p.probe_samples < 0 || p.max_rounds < 1)
     r.fail("volume cache parameters out of range");
 }
@@ -133,11 +137,12 @@ void writeVolumeCache(RecordWriter& w, const VolumeCache& c) {
 }
 std::unique_ptr<VolumeCache> readVolumeCache(RecordReader& r, const SnapshotScene& sc) {
   const uint32_t version = r.u<uint32_t>();
-  if (version != kVolumePayloadVersion)
-    r.fail("volume record layout " + std::to_string(version) + " (this build reads " +
+  if (version < 1 || version > kVolumePayloadVersion)
+    r.fail("volume record layout " + std::to_string(version) + " (this build reads 1 to " +
            std::to_string(kVolumePayloadVersion) + ")");
   VolumeCacheParams p;
-  fields(r, p);
+  if (version < 2) p.sphere_a = 1.0f;
+  fields(r, p, version);
   checkVolumeParams(r, p);
   requireScene(sc, r);
   // Re-inserted in id order: the same boxes, octree and fluence sum as the original.
@@ -157,16 +162,19 @@ std::unique_ptr<VolumeCache> readVolumeCache(RecordReader& r, const SnapshotScen
 // ---- aric.spatiotemporal: the construction parameters, the time axis, the observer path, the
 // stream counter and the records with their stream keys (friend of SpatioTemporalAric) ----------
 struct SpatioTemporalAricCodec {
-  static constexpr uint32_t kVersion = 1;
+  // 2: CacheParams::volume_zone after grow_lifetimes. Layout 1 (written before the zone kind existed,
+  // when every volume record was adaptive) is still read, as adaptive.
+  static constexpr uint32_t kVersion = 2;
 
   // The construction parameters (SpatioTemporalAric's constructor derives the rest from them).
   template <class IO, class C, class R, class L>
-  static void parameters(IO& io, C& p, R& rs, L& lp) {
+  static void parameters(IO& io, C& p, R& rs, L& lp, uint32_t version = kVersion) {
     for (auto* v : {&p.rho, &p.alpha_max_deg, &p.rmin, &p.rmax}) io.field(*v);
     io.field(p.record_samples);
     io.field(p.a);
     io.field(p.chi);
     io.field(p.grow_lifetimes);
+    if (version >= 2) io.field(p.volume_zone);
     io.field(p.records_png);
     io.field(rs.spp);
     io.field(rs.seed);
@@ -204,13 +212,14 @@ struct SpatioTemporalAricCodec {
 
   static std::unique_ptr<SpatioTemporalAric> read(RecordReader& r, const SnapshotScene& sc) {
     const uint32_t version = r.u<uint32_t>();
-    if (version != kVersion)
-      r.fail("spatio-temporal record layout " + std::to_string(version) + " (this build reads " +
+    if (version < 1 || version > kVersion)
+      r.fail("spatio-temporal record layout " + std::to_string(version) + " (this build reads 1 to " +
              std::to_string(kVersion) + ")");
     CacheParams p;
     RenderSettings rs;
     LifetimeParams lp;
-    parameters(r, p, rs, lp);
+    parameters(r, p, rs, lp, version);
+    if (p.volume_zone > VolumeZone::SphereHarmonic) r.fail("volume zone kind out of range");
     if (rs.spp < 1 || !std::isfinite(rs.time) || !std::isfinite(lp.rho)) r.fail("render settings out of range");
     std::vector<double> times(r.count(8));
     for (double& t : times) t = r.d();

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cache/volume_zone.h"
 #include "core/camera.h"
 #include "core/film.h"
 #include "core/geometry.h"
@@ -29,6 +30,7 @@ struct CacheParams {
   double a = 0.2;                // Ward's accuracy for MDIC/HMDIC
   double chi = 0.05;             // volume-record coverage tolerance
   bool grow_lifetimes = true;    // spatio-temporal lifetimes searched up from one step (cache/temporal_record.h)
+  VolumeZone volume_zone = VolumeZone::Adaptive;  // volume-record zones (`--volume-zone`, cache/volume_zone.h)
   std::string records_png;       // if set, write the record overlay image there
 };
 

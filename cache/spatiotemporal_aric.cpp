@@ -444,6 +444,7 @@ MethodResult SpatioTemporalAric::render(const StudyInstant& in, tbb::task_arena&
              {"rays", vst.rays},
              {"records", surf->records().size()},
              {"volume_records", vol->records().size()},
+             {"volume_zone", volumeZoneName(vp_.zone)},
              {"records_alive", surf->records().size() + vol->records().size()},
              {"records_total", surf_.size() + vol_.size()},
              {"cache_memory_bytes", memoryBytes()},

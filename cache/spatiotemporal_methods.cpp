@@ -17,7 +17,7 @@ std::string temporalKey(const Scene& scene, const RayTracer& tracer, const Cache
   std::ostringstream o;
   o << "spatio-temporal " << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' '
     << p.record_samples << ' ' << p.chi << ' ' << p.grow_lifetimes << ' ' << rs.seed << ' ' << rs.spp << ' ' << static_cast<const void*>(&scene)
-    << ' ' << static_cast<const void*>(&tracer);
+    << ' ' << static_cast<const void*>(&tracer) << volumeZoneKeyToken(p.volume_zone, p.a);
   return o.str();
 }
 

@@ -563,11 +563,14 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
     l = std::min(l, min_hit[a]);
     init[a] = std::clamp(l, rmin_, rmax_);
   }
+  // Spherical baseline (cache/volume_zone.h): Ward's valid radius a R, R = min_i d_i or the harmonic
+  // mean n / sum_i 1/d_i of the sphere samples' surface distances (Ward et al. 1988: a record serves
+  // where |x - x_i| / R_i < a); R = r_max when no sample hits a surface.
   float sphere_r = rmax_;
   if (params_.zone == VolumeCacheParams::Zone::SphereMin) sphere_r = std::min(min_any, rmax_);
   if (params_.zone == VolumeCacheParams::Zone::SphereHarmonic && hits > 0)
     sphere_r = std::min(float(hits / inv_sum), rmax_);
-  sphere_r = std::clamp(sphere_r, rmin_, rmax_);
+  sphere_r = std::clamp(params_.sphere_a * sphere_r, rmin_, rmax_);
   VolumeFitParams fp;
   fp.rho = params_.zone == VolumeCacheParams::Zone::Adaptive ? params_.rho : 0.0f;
   fp.samples = params_.fit_samples;

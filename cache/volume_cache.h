@@ -43,6 +43,7 @@
 
 #include "cache/record_index.h"
 #include "cache/volume_record.h"
+#include "cache/volume_zone.h"
 #include "core/camera.h"
 #include "core/film.h"
 #include "core/geometry.h"
@@ -66,7 +67,9 @@ struct VolumeCacheParams {
   int probe_samples = 2;          // light samples of the incident-radiance probe
   int max_rounds = 24;            // placement rounds per batch (records a ray can add)
   float render_step = -1;         // ray-marching step when rendering (m); < 0: extent / 200
-  enum class Zone : uint8_t { Adaptive, SphereMin, SphereHarmonic } zone = Zone::Adaptive;
+  float sphere_a = 0.2f;          // spherical zones: radius a R (Ward's accuracy a; R below), as MDIC/HMDIC
+  using Zone = VolumeZone;         // cache/volume_zone.h: adaptive (default) or a spherical baseline
+  Zone zone = Zone::Adaptive;
   // Volume-indirect sources (scattering events) in the gradients. true (default) = the slide's
   // model (all three kinds; those near P re-estimated as a uniform ball, docs/method.md "near
   // field"): white furnace -0.8%, chi test's room 4.7% relRMSE at chi 3%. false: their fluence is

@@ -14,6 +14,8 @@ namespace smokevis {
 VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& settings) {
   VolumeCacheParams v;
   v.chi = float(p.chi);
+  v.zone = p.volume_zone;
+  v.sphere_a = float(p.a);
   v.rho = float(p.rho);
   v.rmin = float(p.rmin);
   v.rmax = float(p.rmax);
@@ -38,7 +40,7 @@ std::string keyOf(const char* what, const Scene& scene, const RayTracer& tracer,
   std::ostringstream o;
   o << what << ' ' << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples
     << ' ' << p.chi << ' ' << rs.seed << ' ' << static_cast<const void*>(&scene) << ' '
-    << static_cast<const void*>(&tracer);
+    << static_cast<const void*>(&tracer) << volumeZoneKeyToken(p.volume_zone, p.a);
   if (timeVarying(scene)) {  // the smoke state: the time and every keyframe (the daemon may add one)
     o << " t=" << rs.time;
     for (const auto& m : scene.media)
@@ -133,6 +135,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
              {"surface_records_created", fs.inserted},
              {"records_discarded", fs.computed - fs.inserted - fs.rejected},
              {"volume_records", vol.records().size()},
+             {"volume_zone", volumeZoneName(vol.params().zone)},
              {"volume_records_created", vol.records().size() - vol_before},
              {"volume_records_discarded", vst.computed - (vol.records().size() - vol_before) - vst.rejected_nonfinite},
              {"bytes_per_record", sizeof(AricRecord)},

@@ -22,6 +22,7 @@ struct RenderOptions {
   double time = 0;
   double exposure = std::numeric_limits<double>::quiet_NaN();
   CacheParams cache;
+  std::string volume_zone = volumeZoneName(VolumeZone::Adaptive);  // --volume-zone, checked by CLI11
 };
 
 void runRender(const RenderOptions& o) {
@@ -109,10 +110,20 @@ const CommandRegistration reg(10, [](CLI::App& app) {
   g->add_option("--rmin", o->cache.rmin, "Smallest record zone, m (< 0: from the scene size)")->capture_default_str();
   g->add_option("--rmax", o->cache.rmax, "Largest record zone, m (< 0: from the scene size)")->capture_default_str();
   g->add_option("--record-samples", o->cache.record_samples, "Hemisphere samples per record")->capture_default_str()->check(CLI::Range(1, 1 << 20));
-  g->add_option("--a", o->cache.a, "Ward accuracy a (MDIC/HMDIC)")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
+  g->add_option("--a", o->cache.a, "Ward accuracy a (MDIC/HMDIC; the spherical volume zones' radius a R)")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
   g->add_option("--chi", o->cache.chi, "Volume-record coverage tolerance")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
+  g->add_option("--volume-zone", o->volume_zone,
+                "Volume-record zones: adaptive (18 axes, METHOD.md 3) or the spherical baselines sphere-min / "
+                "sphere-harmonic (radius a R, R = the minimum / harmonic-mean surface distance of the record's samples)")
+      ->capture_default_str()
+      ->check(CLI::IsMember([] {
+        std::vector<std::string> names;
+        for (VolumeZone z : kVolumeZones) names.push_back(volumeZoneName(z));
+        return names;
+      }()));
   g->add_option("--records-png", o->cache.records_png, "Write the record overlay image (PNG)");
   cmd->callback([o] {
+    o->cache.volume_zone = *parseVolumeZone(o->volume_zone);  // one of the IsMember spellings
     if (o->cache.rmin >= 0 && o->cache.rmax >= 0 && o->cache.rmin > o->cache.rmax)
       throw UsageError("--rmin " + std::to_string(o->cache.rmin) + " is larger than --rmax " + std::to_string(o->cache.rmax));
     runRender(*o);

@@ -163,7 +163,7 @@ std::vector<double> parseTimes(const Validator& V, const json& t, size_t max_fra
 }
 
 CacheParams parseAccuracy(const Validator& V, const json& a) {
-  V.allowOnly(a, "/accuracy", {"rho", "alpha_max_deg", "rmin", "rmax", "record_samples", "a", "chi"});
+  V.allowOnly(a, "/accuracy", {"rho", "alpha_max_deg", "rmin", "rmax", "record_samples", "a", "chi", "volume_zone"});
   CacheParams p;
   if (a.contains("rho")) p.rho = V.number(a["rho"], "/accuracy/rho", 1e-6, 10);
   if (a.contains("alpha_max_deg")) p.alpha_max_deg = V.number(a["alpha_max_deg"], "/accuracy/alpha_max_deg", 0.1, 90);
@@ -174,6 +174,11 @@ CacheParams parseAccuracy(const Validator& V, const json& a) {
     p.record_samples = int(V.integer(a["record_samples"], "/accuracy/record_samples", 1, 1 << 20));
   if (a.contains("a")) p.a = V.number(a["a"], "/accuracy/a", 1e-6, 10);
   if (a.contains("chi")) p.chi = V.number(a["chi"], "/accuracy/chi", 1e-6, 10);
+  if (a.contains("volume_zone")) {
+    const auto z = a["volume_zone"].is_string() ? parseVolumeZone(a["volume_zone"].get<std::string>()) : std::nullopt;
+    if (!z) V.fail("/accuracy/volume_zone", std::string("expected one of ") + kVolumeZoneNames);
+    p.volume_zone = *z;
+  }
   return p;
 }
 
@@ -394,7 +399,7 @@ json studyToJson(const Study& s) {
   j["method"] = s.method;
   j["accuracy"] = {{"rho", s.params.rho}, {"alpha_max_deg", s.params.alpha_max_deg}, {"rmin", s.params.rmin},
                    {"rmax", s.params.rmax}, {"record_samples", s.params.record_samples}, {"a", s.params.a},
-                   {"chi", s.params.chi}};
+                   {"chi", s.params.chi}, {"volume_zone", volumeZoneName(s.params.volume_zone)}};
   j["spp"] = s.spp;
   j["seed"] = s.seed;
   if (s.width > 0) j["resolution"] = {s.width, s.height};

@@ -352,6 +352,106 @@ TEST(CacheSnapshot, SpatioTemporalRecordsRoundTripBitExactAndTheSameStudyReusesT
   for (size_t i = 0; i < frames.size(); ++i) expectSameImage(s.frames[i], frames[i], "frame " + std::to_string(i));
 }
 
+// The spherical-zone baseline (CacheParams::volume_zone): the kind survives a snapshot in both
+// sections, and the restored records serve the same kind only.
+TEST(CacheSnapshot, VolumeZoneKindRoundTripsAndKeysTheRecords) {
+  Haze& h = haze();
+  CacheParams p = mediaParams();
+  p.volume_zone = VolumeZone::SphereHarmonic;
+  p.a = 0.5;  // the spheres' radius a R (fewer records than the default 0.2; stored with them)
+  auto state = makeCacheState();
+  const Image img = renderWithMethod("aric", h.scene, *h.tracer, h.scene.camera, mediaSettings(), p, state.get()).image;
+  ASSERT_TRUE(state->volume);
+  ASSERT_GT(state->volume->records().size(), 0u);
+  const CacheSnapshot snap = throughFile(serializeCacheState(*state, &h.scene, h.tracer.get()));
+  const Scene copy = h.scene;
+  const RayTracer copy_tracer(copy);
+  const auto back = deserializeCacheState(snap, "t.svcache", &copy, &copy_tracer);
+  ASSERT_TRUE(back->volume);
+  EXPECT_EQ(back->volume->params().zone, VolumeZone::SphereHarmonic);
+  EXPECT_EQ(back->volume->params().sphere_a, 0.5f);
+  EXPECT_NE(back->volume_key.find("zone=sphere-harmonic"), std::string::npos) << back->volume_key;
+  const MethodResult same = renderWithMethod("aric", copy, copy_tracer, copy.camera, mediaSettings(), p, back.get());
+  EXPECT_EQ(same.stats["records_created"].get<int>(), 0) << same.stats.dump();
+  EXPECT_EQ(same.stats["volume_zone"], "sphere-harmonic");
+  expectSameImage(img, same.image, "restored sphere-harmonic cache");
+  p.volume_zone = VolumeZone::Adaptive;  // another kind: new records, none spherical
+  const MethodResult other = renderWithMethod("aric", copy, copy_tracer, copy.camera, mediaSettings(), p, back.get());
+  EXPECT_GT(other.stats["volume_records_created"].get<int>(), 0) << other.stats.dump();
+  for (const VolumeRecord& R : back->volume->records()) ASSERT_FALSE(R.spherical);
+
+  // Spatio-temporal (layout 2 stores CacheParams::volume_zone): the restored cache renders its
+  // instants with the kind it was built with.
+  const Scene& sc = smoke().scene;
+  const RayTracer& tracer = *smoke().tracer;
+  CacheParams q = mediaParams();
+  q.volume_zone = VolumeZone::SphereMin;
+  q.a = 0.5;
+  auto st = makeCacheState();
+  const std::vector<StudyInstant> in = {{0, sc.camera}, {10, sc.camera}};
+  buildSpatioTemporal(sc, tracer, in, mediaSettings(), q, st.get(), {}, nullptr);
+  const CacheSnapshot tsnap = throughFile(serializeCacheState(*st, &sc, &tracer));
+  const auto tback = deserializeCacheState(tsnap, "t.svcache", &sc, &tracer);
+  const MethodResult f = renderSpatioTemporal(sc, tracer, in[1], mediaSettings(10), q, tback.get());
+  EXPECT_EQ(f.stats["volume_zone"], "sphere-min") << f.stats.dump();
+  EXPECT_GT(f.stats["volume_records"].get<int>(), 0) << f.stats.dump();
+  EXPECT_EQ(encodeSnapshot(serializeCacheState(*tback, &sc, &tracer)), encodeSnapshot(tsnap));
+}
+
+// An aric.volume section of layout 1 (before VolumeCacheParams::sphere_a: four bytes less after
+// render_step) is read with sphere_a = 1, the spherical radius it was made with; the records as they were.
+TEST(CacheSnapshot, VolumeLayoutOneIsReadWithTheRadiusItWasMadeWith) {
+  Haze& h = haze();
+  CacheSnapshot old = serializeCacheState(*h.state, &h.scene, h.tracer.get());
+  SnapshotSection* sec = nullptr;
+  for (auto& x : old.sections)
+    if (x.kind == "aric.volume") sec = &x;
+  ASSERT_NE(sec, nullptr);
+  std::string& pl = sec->payload;
+  const uint32_t key_len = uint8_t(pl[0]) | uint32_t(uint8_t(pl[1])) << 8 | uint32_t(uint8_t(pl[2])) << 16;
+  const size_t ver = 4 + key_len;
+  ASSERT_EQ(uint8_t(pl[ver]), 2u);
+  const size_t sphere_a = ver + 4 + 5 * 4 + 7 * 4 + 4;  // version, 5 floats, 7 ints, render_step
+  float a = 0;
+  std::memcpy(&a, &pl[sphere_a], 4);
+  ASSERT_EQ(a, h.state->volume->params().sphere_a);
+  pl[ver] = char(1);
+  pl.erase(sphere_a, 4);
+  const auto back = deserializeCacheState(old, "old.svcache", &h.scene, h.tracer.get());
+  ASSERT_TRUE(back->volume);
+  EXPECT_EQ(back->volume->params().sphere_a, 1.0f);
+  EXPECT_EQ(back->volume->params().zone, h.state->volume->params().zone);
+  const auto& ra = h.state->volume->records();
+  const auto& rb = back->volume->records();
+  ASSERT_EQ(ra.size(), rb.size());
+  for (size_t i = 0; i < ra.size(); ++i) EXPECT_TRUE(sameVolume(ra[i], rb[i])) << "volume record " << i;
+}
+
+// A spatio-temporal section of layout 1 (before CacheParams::volume_zone: one byte less after
+// grow_lifetimes) is read, as adaptive zones: re-serialised it is today's layout 2 of the same cache.
+TEST(CacheSnapshot, SpatioTemporalLayoutOneIsReadAsAdaptive) {
+  Smoke& s = smoke();
+  const CacheSnapshot snap = serializeCacheState(*s.state, &s.scene, s.tracer.get());
+  CacheSnapshot old = snap;
+  SnapshotSection* sec = nullptr;
+  for (auto& x : old.sections)
+    if (x.kind == "aric.spatiotemporal") sec = &x;
+  ASSERT_NE(sec, nullptr);
+  std::string& pl = sec->payload;
+  const uint32_t key_len = uint8_t(pl[0]) | uint32_t(uint8_t(pl[1])) << 8 | uint32_t(uint8_t(pl[2])) << 16;
+  const size_t ver = 4 + key_len;
+  ASSERT_EQ(uint8_t(pl[ver]), 2u);
+  // version u32, rho alpha rmin rmax (4 doubles), record_samples i32, a, chi (doubles), grow_lifetimes u8
+  const size_t zone = ver + 4 + 32 + 4 + 8 + 8 + 1;
+  ASSERT_EQ(uint8_t(pl[zone]), uint8_t(VolumeZone::Adaptive));
+  pl[ver] = char(1);
+  pl.erase(zone, 1);
+  const auto back = deserializeCacheState(old, "old.svcache", &s.scene, s.tracer.get());
+  ASSERT_TRUE(back->temporal);
+  EXPECT_EQ(back->temporal->volumeRecords(), s.state->temporal->volumeRecords());
+  EXPECT_EQ(encodeSnapshot(serializeCacheState(*back, &s.scene, s.tracer.get())), encodeSnapshot(snap));
+}
+
 TEST(CacheSnapshot, DamagedVolumeAndSpatioTemporalSectionsAreRefused) {
   Haze& h = haze();
   Smoke& s = smoke();

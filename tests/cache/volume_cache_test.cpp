@@ -1,5 +1,6 @@
 // Volume ARIC cache: no NaN/Inf records, identical caches and images for 1 and 2 threads, empty or
-// black media add no records, and chi controls the records and the error against path tracing.
+// black media add no records, chi controls the records and the error against path tracing, and the
+// spherical-zone baselines are reached from CacheParams::volume_zone.
 #include "cache/volume_cache.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +8,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "cache/cache_state.h"
+#include "cache/render_methods.h"
 #include "core/geometry.h"
 #include "volume_test_scenes.h"
 #include "../common/image_metrics.h"
@@ -124,6 +127,64 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
     prev_err = err;
   }
   EXPECT_LT(prev_err, 0.08);
+}
+
+// `--method aric` with CacheParams::volume_zone (what `--volume-zone` and a study's
+// accuracy.volume_zone set): the kind reaches the volume cache and STATS, its records have the
+// kind's zones, the spheres place records of their own (min <= harmonic mean of the same
+// distances: smaller zones, more records to cover the rays to chi) and give a finite image near the
+// adaptive one; a render with another kind on the same state does not reuse the records.
+TEST(VolumeCache, ZoneKindReachesTheCacheThroughCacheParams) {
+  Scene sc = testing::mediumRoomBlack(10);
+  RayTracer tracer(sc);
+  RenderSettings rs;
+  rs.spp = 2;
+  rs.seed = 3;
+  rs.threads = 2;
+  CacheParams p;
+  p.record_samples = 32;
+  p.chi = 0.15;
+  auto meanLum = [](const Image& img) {
+    double s = 0;
+    for (const auto& px : img.pixels) s += photometric(px);
+    return s / double(img.pixels.size());
+  };
+  size_t records[3] = {};
+  double mean[3] = {};
+  for (VolumeZone z : kVolumeZones) {
+    const int k = int(z);
+    p.volume_zone = z;
+    auto state = makeCacheState();
+    const MethodResult r = renderWithMethod("aric", sc, tracer, sc.camera, rs, p, state.get());
+    EXPECT_EQ(r.stats["volume_zone"], volumeZoneName(z));
+    ASSERT_TRUE(state->volume);
+    EXPECT_EQ(state->volume->params().zone, z);
+    records[k] = state->volume->records().size();
+    EXPECT_EQ(r.stats["volume_records"].get<size_t>(), records[k]);
+    ASSERT_GT(records[k], 0u) << volumeZoneName(z);
+    for (const VolumeRecord& R : state->volume->records()) {
+      ASSERT_EQ(R.spherical, z != VolumeZone::Adaptive) << volumeZoneName(z);
+      if (R.spherical) {
+        for (float l : R.len) ASSERT_EQ(l, R.len[0]) << "a spherical record has one radius";
+      }
+    }
+    for (const auto& px : r.image.pixels) ASSERT_TRUE(px.isFinite()) << volumeZoneName(z);
+    mean[k] = meanLum(r.image);
+    std::printf("%s: %zu volume records, mean %.4g cd/m2\n", volumeZoneName(z), records[k], mean[k]);
+    if (z == VolumeZone::SphereMin) {
+      // Same state, adaptive zones: the sphere-min records are not reused.
+      CacheParams q = p;
+      q.volume_zone = VolumeZone::Adaptive;
+      const MethodResult ra = renderWithMethod("aric", sc, tracer, sc.camera, rs, q, state.get());
+      EXPECT_EQ(ra.stats["volume_zone"], "adaptive");
+      EXPECT_EQ(ra.stats["volume_records_created"].get<size_t>(), state->volume->records().size());
+      for (const VolumeRecord& R : state->volume->records()) ASSERT_FALSE(R.spherical);
+    }
+  }
+  const int A = int(VolumeZone::Adaptive), M = int(VolumeZone::SphereMin), H = int(VolumeZone::SphereHarmonic);
+  EXPECT_NE(records[M], records[A]);
+  EXPECT_GE(records[M], records[H]);
+  for (int k : {M, H}) EXPECT_NEAR(mean[k] / mean[A], 1.0, 0.25) << k;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
@@ -103,6 +104,43 @@ TEST(CmdIlluminance, PointSourceInverseSquareThroughTheCli) {
     EXPECT_NEAR(v[6], ref, 0.01 * ref) << line;
     EXPECT_LE(v[7], 0.003 * ref);
   }
+}
+
+// `--volume-zone`: reaches the volume cache (STATS names the kind; spherical zones place records
+// of their own), and anything but the three kinds is refused naming the option and the kinds.
+TEST(CmdRender, VolumeZoneOptionReachesTheVolumeCache) {
+  const std::string scene = tmp("haze.json");
+  std::ofstream(scene) << R"({
+    "format": "smokevis-scene/1", "units": "mm",
+    "materials": {"black": {"reflectance": {"constant": 0.0}}},
+    "objects": [{"type": "quad", "material": "black",
+                 "vertices": [[-5000, 0, -5000], [-5000, 0, 5000], [5000, 0, 5000], [5000, 0, -5000]]}],
+    "lights": [{"type": "point", "position": [0, 2000, 0], "intensity": 300, "spectrum": {"illuminant": "A"}}],
+    "media": [{"name": "haze", "bounds": {"min": [-2000, 0, -2000], "max": [2000, 1500, 2000]},
+               "extinction": 0.45, "albedo": 0.5}],
+    "camera": {"position": [0, 1000, 4000], "look_at": [0, 0, 0], "vfov": 50, "width": 8, "height": 6}
+  })";
+  const std::string common = "render " + scene + " --method aric --spp 1 --record-samples 16 --chi 0.3 --threads 2";
+  std::map<std::string, double> records;
+  for (const char* zone : {"", "adaptive", "sphere-min", "sphere-harmonic"}) {
+    const std::string z = zone;
+    const std::string stats = tmp("zone_" + z + ".json");
+    const CliResult r =
+        runCli(common + (z.empty() ? "" : " --volume-zone " + z) + " --out " + tmp("zone.exr") + " --stats " + stats);
+    ASSERT_EQ(r.rc, 0) << z << "\n" << r.out;
+    std::ifstream f(stats);
+    const auto j = nlohmann::json::parse(f);
+    EXPECT_EQ(j["volume_zone"], z.empty() ? "adaptive" : z) << "the default is adaptive";
+    EXPECT_GT(j["volume_records"].get<double>(), 0) << z;
+    EXPECT_EQ(j["nonfinite_rejected"], 0) << z;
+    records[z] = j["volume_records"].get<double>();
+  }
+  EXPECT_EQ(records[""], records["adaptive"]);
+  EXPECT_NE(records["sphere-min"], records["adaptive"]);
+  const CliResult bad = runCli(common + " --volume-zone sphere --out " + tmp("zone.exr"));
+  EXPECT_EQ(bad.rc, 2) << bad.out;
+  for (const char* s : {"--volume-zone", "sphere", "adaptive", "sphere-min", "sphere-harmonic"})
+    EXPECT_NE(bad.out.find(s), std::string::npos) << s << "\n" << bad.out;
 }
 
 TEST(CmdRender, BadInputExitsWithCode2AndAClearMessage) {

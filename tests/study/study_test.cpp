@@ -84,6 +84,11 @@ TEST(Study, ErrorsNameTheJsonPath) {
   j["accuracy"] = {{"rho", -1}};
   EXPECT_EQ(errorField(j), "/accuracy/rho");
   j = minimal();
+  j["accuracy"] = {{"volume_zone", "sphere"}};
+  EXPECT_EQ(errorField(j), "/accuracy/volume_zone");
+  j["accuracy"] = {{"volume_zone", 1}};
+  EXPECT_EQ(errorField(j), "/accuracy/volume_zone");
+  j = minimal();
   j["camera"] = {{"keys", {{{"t", 0}, {"position", {0, 0, 0}}, {"look_at", {0, 0, 1}}},
                            {{"t", 0}, {"position", {0, 0, 0}}, {"look_at", {0, 0, 1}}}}}};
   EXPECT_EQ(errorField(j), "/camera/keys/1/t");
@@ -176,13 +181,18 @@ TEST(Study, CanonicalJsonRoundTrips) {
   j["spp"] = 3;
   j["seed"] = 42;
   j["outputs"] = {{"png", false}};
+  j["accuracy"] = {{"chi", 0.02}, {"volume_zone", "sphere-harmonic"}};
   const Study a = parseStudy(j, "s.json", "");
+  EXPECT_EQ(a.params.volume_zone, VolumeZone::SphereHarmonic);
+  EXPECT_EQ(parseStudy(minimal(), "s.json", "/b").params.volume_zone, VolumeZone::Adaptive);
   const Study b = parseStudy(studyToJson(a), "again", "");
   EXPECT_EQ(b.times, a.times);
   EXPECT_EQ(b.spp, 3);
   EXPECT_EQ(b.seed, 42u);
   EXPECT_EQ(b.width, 16);
   EXPECT_FALSE(b.outputs.png);
+  EXPECT_EQ(b.params.volume_zone, VolumeZone::SphereHarmonic);
+  EXPECT_EQ(b.params.chi, 0.02);
   ASSERT_EQ(b.camera.keys.size(), 2u);
   EXPECT_EQ(b.camera.keys[1].up, a.camera.keys[1].up);
   EXPECT_EQ(studyToJson(b), studyToJson(a));
