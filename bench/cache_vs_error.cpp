@@ -7,11 +7,13 @@
 // Scene "haze" (issue 7 "Baseline"): a closed black room in a homogeneous medium, sigma_s = sigma_a
 // = 0.225 1/m (the seed's record-count comparison), ARIC with adaptive vs spherical volume zones
 // (sphere-min, sphere-harmonic) at chi 0.15 / 0.05 / 0.01, and the volume records each zone kind
-// needs at the adaptive zones' error (log-log interpolation between its chi points). Scene
+// needs at the adaptive zones' error (log-log interpolation along its Pareto frontier). Scene
 // "corridor": the same zone sweep on scenes/smoke-corridor (the scene's view).
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
-//                  [--scenes cornell,spot,haze,corridor] [--chis 0.15,0.05,0.01] [--sphere-a 0.2,...]
-// (--sphere-a: Ward's a of the spherical zones, radius a R; one series per value.)
+//                  [--scenes cornell,spot,haze,corridor] [--chis 0.15,0.05,0.01] [--sphere-a 0.2,0.5,1]
+//                  [--rhos 0.1]
+// (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
+// accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -33,18 +35,21 @@
 using namespace smokevis;
 
 namespace {
+// Room [0,X] x [0,Y] x [0,Z] (y up), inward faces: the floor of material `floor`, the rest `walls`.
+void addRoom(Scene& s, float X, float Y, float Z, uint32_t floor, uint32_t walls) {
+  s.addQuad({0, 0, 0}, {0, 0, Z}, {X, 0, Z}, {X, 0, 0}, floor);  // floor +y
+  s.addQuad({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z}, walls);  // ceiling -y
+  s.addQuad({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0}, walls);  // back wall z=0 (+z)
+  s.addQuad({0, 0, Z}, {0, Y, Z}, {X, Y, Z}, {X, 0, Z}, walls);  // front z=Z (-z)
+  s.addQuad({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z}, walls);  // left x=0 (+x)
+  s.addQuad({X, 0, 0}, {X, 0, Z}, {X, Y, Z}, {X, Y, 0}, walls);  // right x=X (-x)
+}
+
 Scene spotScene(int size) {
   Scene s;
   s.materials.push_back(Material{"white", Spectrum(0.8f)});
   s.materials.push_back(Material{"grey", Spectrum(0.5f)});
-  // Room 6 x 3 x 4 m (x, y up, z), inward faces.
-  const float X = 6, Y = 3, Z = 4;
-  s.addQuad({0, 0, 0}, {0, 0, Z}, {X, 0, Z}, {X, 0, 0}, 1);  // floor +y
-  s.addQuad({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z}, 0);  // ceiling -y
-  s.addQuad({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0}, 0);  // back wall z=0 (+z): the lit wall
-  s.addQuad({0, 0, Z}, {0, Y, Z}, {X, Y, Z}, {X, 0, Z}, 0);  // front z=Z (-z)
-  s.addQuad({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z}, 0);  // left x=0 (+x)
-  s.addQuad({X, 0, 0}, {X, 0, Z}, {X, Y, Z}, {X, Y, 0}, 0);  // right x=X (-x)
+  addRoom(s, 6, 3, 4, 1, 0);  // 6 x 3 x 4 m; the back wall z = 0 is the lit wall
   // A box in front of the wall: casts a hard shadow on it and on the floor.
   const float bx0 = 2.4f, bx1 = 3.4f, bz0 = 0.8f, bz1 = 1.4f, bh = 1.2f;
   s.addQuad({bx0, bh, bz0}, {bx0, bh, bz1}, {bx1, bh, bz1}, {bx1, bh, bz0}, 1);  // top
@@ -81,13 +86,8 @@ Scene spotScene(int size) {
 Scene hazeScene(int size) {
   Scene s;
   s.materials.push_back(Material{"black", Spectrum(0.0f)});
-  const float X = 4, Y = 3, Z = 4;
-  s.addQuad({0, 0, 0}, {X, 0, 0}, {X, Y, 0}, {0, Y, 0}, 0);
-  s.addQuad({0, 0, Z}, {0, Y, Z}, {X, Y, Z}, {X, 0, Z}, 0);
-  s.addQuad({0, 0, 0}, {0, 0, Z}, {X, 0, Z}, {X, 0, 0}, 0);
-  s.addQuad({0, Y, 0}, {X, Y, 0}, {X, Y, Z}, {0, Y, Z}, 0);
-  s.addQuad({0, 0, 0}, {0, Y, 0}, {0, Y, Z}, {0, 0, Z}, 0);
-  s.addQuad({X, 0, 0}, {X, 0, Z}, {X, Y, Z}, {X, Y, 0}, 0);
+  const float X = 4, Z = 4;
+  addRoom(s, X, 3, Z, 0, 0);
   Light l;
   l.kind = LightKind::Point;
   l.name = "point";
@@ -145,6 +145,7 @@ struct Row {
   std::string scene, method, setting;  // method: the series (aric volume zones: "aric-sphere-min", ...)
   double records = 0, fill = 0, render = 0, total = 0, err = 0, err_ne = 0;
   double volume_records = 0, memory = 0, volume_record_bytes = 0, chi = 0;
+  double knob = 0;  // volume-zone sweep: rho of the adaptive zones, a of the spheres
 };
 
 // Log-log scatter plot: x = Row::*x (total seconds, or volume records), y = relRMSE; one colour per
@@ -199,29 +200,37 @@ void plot(const std::vector<Row>& rows_in, const std::string& scene, const std::
   writePngRgb8(rgb, W, H, path);
 }
 
-// Volume records series `method` needs at relRMSE e: log-log interpolation between the two
-// consecutive points (in record order) that bracket e, the first such pair; NaN if none does.
-double recordsAtError(const std::vector<Row>& rows, const std::string& scene, const std::string& method, double e) {
-  std::vector<const Row*> pts;
-  for (const Row& r : rows)
-    if (r.scene == scene && r.method == method && r.err > 0 && r.volume_records > 0) pts.push_back(&r);
-  std::sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->volume_records < b->volume_records; });
-  for (size_t i = 0; i + 1 < pts.size(); ++i) {
-    const double e0 = pts[i]->err, e1 = pts[i + 1]->err;
-    if ((e - e0) * (e - e1) > 0 || e0 == e1) continue;
-    const double t = (std::log(e) - std::log(e0)) / (std::log(e1) - std::log(e0));
-    return std::exp(std::log(pts[i]->volume_records) +
-                    t * (std::log(pts[i + 1]->volume_records) - std::log(pts[i]->volume_records)));
-  }
+// Fewest volume records with which the points `pts` (one family: a zone kind over its settings)
+// reach relRMSE e: along their Pareto frontier (sorted by records, each point kept if its error is
+// below that of every point with fewer records), log-log interpolated between the two frontier
+// points around e. If the first frontier point is already below e its count is returned with
+// *bound = true (an upper bound); NaN if no point reaches e.
+double recordsAtError(std::vector<const Row*> pts, double e, bool* bound) {
+  *bound = false;
+  std::sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) {
+    return a->volume_records < b->volume_records || (a->volume_records == b->volume_records && a->err < b->err);
+  });
+  std::vector<const Row*> f;
   for (const Row* r : pts)
-    if (r->err == e) return r->volume_records;
+    if (r->err > 0 && r->volume_records > 0 && (f.empty() || r->err < f.back()->err)) f.push_back(r);
+  if (f.empty() || e < f.back()->err) return std::nan("");
+  if (e >= f.front()->err) {
+    *bound = e > f.front()->err;
+    return f.front()->volume_records;
+  }
+  for (size_t i = 0; i + 1 < f.size(); ++i)
+    if (e <= f[i]->err && e >= f[i + 1]->err) {
+      const double t = (std::log(e) - std::log(f[i]->err)) / (std::log(f[i + 1]->err) - std::log(f[i]->err));
+      return std::exp(std::log(f[i]->volume_records) +
+                      t * (std::log(f[i + 1]->volume_records) - std::log(f[i]->volume_records)));
+    }
   return std::nan("");
 }
 }  // namespace
 
 int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
-  std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2";
+  std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -231,6 +240,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--scenes")) scenes = argv[i + 1];
     if (!std::strcmp(argv[i], "--chis")) chis = argv[i + 1];
     if (!std::strcmp(argv[i], "--sphere-a")) sphere_as = argv[i + 1];
+    if (!std::strcmp(argv[i], "--rhos")) rhos = argv[i + 1];
   }
   auto numbers = [](const std::string& list) {
     std::vector<double> v;
@@ -241,7 +251,7 @@ int main(int argc, char** argv) {
     }
     return v;
   };
-  const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as);
+  const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
   std::vector<Row> rows;
   std::ofstream csv(out + "/cache_vs_error.csv");
   csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters,"
@@ -278,7 +288,7 @@ int main(int argc, char** argv) {
       writeSpectralExr(ref, ref_path);
     }
     auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
-                   const std::string& series = "") {
+                   const std::string& series = "", double knob = 0) {
       RenderSettings r = rs;
       r.spp = spp;
       const MethodResult res = renderWithMethod(m, scene, tracer, scene.camera, r, p);
@@ -291,6 +301,7 @@ int main(int argc, char** argv) {
       row.memory = res.stats.value("cache_memory_bytes", 0.0);
       row.volume_record_bytes = res.stats.value("bytes_per_volume_record", 0.0);
       row.chi = p.chi;
+      row.knob = knob;
       row.fill = res.stats.value("fill_seconds", 0.0);
       row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
       row.total = res.stats.value("wall_seconds", 0.0);
@@ -315,42 +326,48 @@ int main(int argc, char** argv) {
       std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f)\n",
                   name.c_str(), ref_spp, relRmse(ref2, ref), relRmse(ref2, ref) / std::sqrt(2.0));
       for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+      // Adaptive zones over rho x chi (rho cuts their axes), spheres over a x chi (radius a R).
       for (VolumeZone z : kVolumeZones)
-        for (double a : z == VolumeZone::Adaptive ? std::vector<double>{0.2} : a_values)
+        for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
           for (double chi : chi_values) {
             CacheParams p;
             p.chi = chi;
-            p.a = a;  // the spheres' radius a R (the adaptive zones do not use it)
+            (z == VolumeZone::Adaptive ? p.rho : p.a) = knob;
             p.volume_zone = z;
-            const bool many_a = z != VolumeZone::Adaptive && a_values.size() > 1;
-            const std::string series = z == VolumeZone::Adaptive ? "aric"
-                                       : std::string("aric-") + volumeZoneName(z) +
-                                             (many_a ? " a=" + std::to_string(a).substr(0, 4) : "");
+            const std::string series = z == VolumeZone::Adaptive ? "aric" : std::string("aric-") + volumeZoneName(z);
             run("aric",
-                std::string(volumeZoneName(z)) + (z == VolumeZone::Adaptive ? "" : " a=" + std::to_string(a).substr(0, 4)) +
-                    " chi=" + std::to_string(chi).substr(0, 5),
-                cache_spp, p, series);
+                std::string(volumeZoneName(z)) + (z == VolumeZone::Adaptive ? " rho=" : " a=") +
+                    std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5),
+                cache_spp, p, series, knob);
           }
-      // Records at equal error: for each adaptive point, the records each spherical kind needs at
-      // that relRMSE, and the ratio adaptive / sphere (the target: <= 2/3 against sphere-harmonic).
+      // Records at equal error: for each adaptive point, the fewest records each spherical kind
+      // needs for that relRMSE, over all its settings and at each a, and adaptive / sphere (issue 7's
+      // target: <= 2/3 against sphere-harmonic).
+      auto family = [&](const std::string& m, double knob) {
+        std::vector<const Row*> v;
+        for (const Row& r : rows)
+          if (r.scene == name && r.method == m && (std::isnan(knob) || r.knob == knob)) v.push_back(&r);
+        return v;
+      };
       for (const Row& a : rows) {
         if (a.scene != name || a.method != "aric") continue;
-        std::printf("%-8s equal error %.4f: adaptive %.0f volume records (chi %.3g)", name.c_str(), a.err,
-                    a.volume_records, a.chi);
-        std::vector<std::string> spheres;
-        for (const Row& r : rows)
-          if (r.scene == name && r.method.rfind("aric-", 0) == 0 &&
-              std::find(spheres.begin(), spheres.end(), r.method) == spheres.end())
-            spheres.push_back(r.method);
-        for (const std::string& sm : spheres) {
-          const char* s = sm.c_str();
-          const double n = recordsAtError(rows, name, s, a.err);
-          std::printf(", %s %s", s + 5, std::isfinite(n) ? (std::to_string(int(std::lround(n))) + " (adaptive/sphere " +
-                                                              std::to_string(a.volume_records / n).substr(0, 5) + ")")
-                                                                 .c_str()
-                                                           : "outside its error range");
-        }
-        std::printf("\n");
+        std::printf("%-8s equal error %.4f: adaptive %.0f volume records (%s)\n", name.c_str(), a.err, a.volume_records,
+                    a.setting.c_str());
+        for (const char* m : {"aric-sphere-min", "aric-sphere-harmonic"})
+          for (double knob : [&] {
+                 std::vector<double> k{std::nan("")};
+                 k.insert(k.end(), a_values.begin(), a_values.end());
+                 return k;
+               }()) {
+            bool bound = false;
+            const double n = recordsAtError(family(m, knob), a.err, &bound);
+            const std::string at = std::isnan(knob) ? "best of all a" : "a=" + std::to_string(knob).substr(0, 4);
+            if (std::isfinite(n))
+              std::printf("           %-16s %-13s %s%.0f records, adaptive/sphere %s%.3f\n", m + 5, at.c_str(),
+                          bound ? "<= " : "", n, bound ? ">= " : "", a.volume_records / n);
+            else
+              std::printf("           %-16s %-13s does not reach it\n", m + 5, at.c_str());
+          }
       }
       plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
       plot(rows, name, out + "/cache_vs_error_" + name + "_records.png", false, &Row::volume_records);

@@ -267,6 +267,12 @@ const SnapshotSection* sectionOf(const CacheSnapshot& s, const std::string& kind
     if (sec.kind == kind) return &sec;
   return nullptr;
 }
+// Where a keyed section's layout version is: after its u32-length-prefixed parameter key.
+size_t layoutVersionAt(const std::string& payload) {
+  const uint32_t key_len =
+      uint8_t(payload[0]) | uint32_t(uint8_t(payload[1])) << 8 | uint32_t(uint8_t(payload[2])) << 16;
+  return 4 + key_len;
+}
 }  // namespace
 
 TEST(CacheSnapshot, VolumeRecordsRoundTripBitExactAndAreReusedByACopyOfTheScene) {
@@ -403,13 +409,9 @@ TEST(CacheSnapshot, VolumeZoneKindRoundTripsAndKeysTheRecords) {
 TEST(CacheSnapshot, VolumeLayoutOneIsReadWithTheRadiusItWasMadeWith) {
   Haze& h = haze();
   CacheSnapshot old = serializeCacheState(*h.state, &h.scene, h.tracer.get());
-  SnapshotSection* sec = nullptr;
-  for (auto& x : old.sections)
-    if (x.kind == "aric.volume") sec = &x;
-  ASSERT_NE(sec, nullptr);
-  std::string& pl = sec->payload;
-  const uint32_t key_len = uint8_t(pl[0]) | uint32_t(uint8_t(pl[1])) << 8 | uint32_t(uint8_t(pl[2])) << 16;
-  const size_t ver = 4 + key_len;
+  ASSERT_NE(sectionOf(old, "aric.volume"), nullptr);
+  std::string& pl = const_cast<SnapshotSection*>(sectionOf(old, "aric.volume"))->payload;
+  const size_t ver = layoutVersionAt(pl);
   ASSERT_EQ(uint8_t(pl[ver]), 2u);
   const size_t sphere_a = ver + 4 + 5 * 4 + 7 * 4 + 4;  // version, 5 floats, 7 ints, render_step
   float a = 0;
@@ -433,13 +435,9 @@ TEST(CacheSnapshot, SpatioTemporalLayoutOneIsReadAsAdaptive) {
   Smoke& s = smoke();
   const CacheSnapshot snap = serializeCacheState(*s.state, &s.scene, s.tracer.get());
   CacheSnapshot old = snap;
-  SnapshotSection* sec = nullptr;
-  for (auto& x : old.sections)
-    if (x.kind == "aric.spatiotemporal") sec = &x;
-  ASSERT_NE(sec, nullptr);
-  std::string& pl = sec->payload;
-  const uint32_t key_len = uint8_t(pl[0]) | uint32_t(uint8_t(pl[1])) << 8 | uint32_t(uint8_t(pl[2])) << 16;
-  const size_t ver = 4 + key_len;
+  ASSERT_NE(sectionOf(old, "aric.spatiotemporal"), nullptr);
+  std::string& pl = const_cast<SnapshotSection*>(sectionOf(old, "aric.spatiotemporal"))->payload;
+  const size_t ver = layoutVersionAt(pl);
   ASSERT_EQ(uint8_t(pl[ver]), 2u);
   // version u32, rho alpha rmin rmax (4 doubles), record_samples i32, a, chi (doubles), grow_lifetimes u8
   const size_t zone = ver + 4 + 32 + 4 + 8 + 8 + 1;
@@ -494,8 +492,7 @@ TEST(CacheSnapshot, DamagedVolumeAndSpatioTemporalSectionsAreRefused) {
     refused(nan, "NaN in the last record");
     // The layout version just after the key.
     std::string ver = payload;
-    const uint32_t key_len = uint8_t(ver[0]) | uint32_t(uint8_t(ver[1])) << 8 | uint32_t(uint8_t(ver[2])) << 16;
-    ver[4 + key_len] = char(99);
+    ver[layoutVersionAt(ver)] = char(99);
     refused(ver, "unknown layout version");
   }
 }

@@ -144,11 +144,6 @@ TEST(VolumeCache, ZoneKindReachesTheCacheThroughCacheParams) {
   CacheParams p;
   p.record_samples = 32;
   p.chi = 0.15;
-  auto meanLum = [](const Image& img) {
-    double s = 0;
-    for (const auto& px : img.pixels) s += photometric(px);
-    return s / double(img.pixels.size());
-  };
   size_t records[3] = {};
   double mean[3] = {};
   for (VolumeZone z : kVolumeZones) {
@@ -169,7 +164,7 @@ TEST(VolumeCache, ZoneKindReachesTheCacheThroughCacheParams) {
       }
     }
     for (const auto& px : r.image.pixels) ASSERT_TRUE(px.isFinite()) << volumeZoneName(z);
-    mean[k] = meanLum(r.image);
+    mean[k] = testing::meanLuminance(r.image);
     std::printf("%s: %zu volume records, mean %.4g cd/m2\n", volumeZoneName(z), records[k], mean[k]);
     if (z == VolumeZone::SphereMin) {
       // Same state, adaptive zones: the sphere-min records are not reused.
