@@ -45,6 +45,27 @@ void addRoom(Scene& s, float X, float Y, float Z, uint32_t floor, uint32_t walls
   s.addQuad({X, 0, 0}, {X, 0, Z}, {X, Y, Z}, {X, Y, 0}, walls);  // right x=X (-x)
 }
 
+// A square size x size view from `position` towards `look_at`, y up.
+void setCamera(Scene& s, const Vec3& position, const Vec3& look_at, float vfov_degrees, int size) {
+  s.camera.position = position;
+  s.camera.look_at = look_at;
+  s.camera.up = {0, 1, 0};
+  s.camera.vfov_degrees = vfov_degrees;
+  s.camera.width = s.camera.height = size;
+}
+
+// A light of `cd` candela with the spectrum of illuminant A (normalised to 1 cd per unit).
+Light illuminantALight(LightKind kind, const std::string& name, const Vec3& position, double cd) {
+  Light l;
+  l.kind = kind;
+  l.name = name;
+  const Spectrum a = illuminantA();
+  l.spectrum = a * float(1.0 / photometric(a));
+  l.position = position;
+  l.intensity_cd = cd;
+  return l;
+}
+
 Scene spotScene(int size) {
   Scene s;
   s.materials.push_back(Material{"white", Spectrum(0.8f)});
@@ -57,24 +78,14 @@ Scene spotScene(int size) {
   s.addQuad({bx0, 0, bz0}, {bx0, bh, bz0}, {bx1, bh, bz0}, {bx1, 0, bz0}, 1);   // back (-z)
   s.addQuad({bx0, 0, bz0}, {bx0, 0, bz1}, {bx0, bh, bz1}, {bx0, bh, bz0}, 1);   // left (-x)
   s.addQuad({bx1, 0, bz0}, {bx1, bh, bz0}, {bx1, bh, bz1}, {bx1, 0, bz1}, 1);   // right (+x)
-  Light l;
-  l.kind = LightKind::Spot;
-  l.name = "spot";
-  Spectrum a = illuminantA();
-  l.spectrum = a * float(1.0 / photometric(a));
-  l.position = {3.0f, 2.2f, 3.6f};
+  Light l = illuminantALight(LightKind::Spot, "spot", {3.0f, 2.2f, 3.6f}, 3000.0);
   // Photometric axis -frame.z points at the wall behind the box.
   const Vec3 target{2.9f, 0.9f, 0.0f};
   l.frame = Frame::fromZ(normalize(l.position - target));
-  l.intensity_cd = 3000.0;
   l.cos_inner = std::cos(18.0f * kPi / 180.0f);
   l.cos_outer = std::cos(24.0f * kPi / 180.0f);
   s.lights.push_back(l);
-  s.camera.position = {3.0f, 1.6f, 3.9f};
-  s.camera.look_at = {2.9f, 1.0f, 0.0f};
-  s.camera.up = {0, 1, 0};
-  s.camera.vfov_degrees = 70;
-  s.camera.width = s.camera.height = size;
+  setCamera(s, {3.0f, 1.6f, 3.9f}, {2.9f, 1.0f, 0.0f}, 70, size);
   s.name = "spot-wall";
   return s;
 }
@@ -88,25 +99,14 @@ Scene hazeScene(int size) {
   s.materials.push_back(Material{"black", Spectrum(0.0f)});
   const float X = 4, Z = 4;
   addRoom(s, X, 3, Z, 0, 0);
-  Light l;
-  l.kind = LightKind::Point;
-  l.name = "point";
-  Spectrum a = illuminantA();
-  l.spectrum = a * float(1.0 / photometric(a));
-  l.position = {3.3f, 2.7f, 3.3f};
-  l.intensity_cd = 300.0;
-  s.lights.push_back(l);
+  s.lights.push_back(illuminantALight(LightKind::Point, "point", {3.3f, 2.7f, 3.3f}, 300.0));
   Bounds3 box;
   box.expand({0, 0, 0});
   box.expand({X, 2.2f, Z});
   auto m = Medium::homogeneousBox("haze", box, 0.45f);
   m->setAlbedo(Spectrum(0.5f));
   s.media.push_back(m);
-  s.camera.position = {3.6f, 1.5f, 3.6f};
-  s.camera.look_at = {1.0f, 1.3f, 0.8f};
-  s.camera.up = {0, 1, 0};
-  s.camera.vfov_degrees = 60;
-  s.camera.width = s.camera.height = size;
+  setCamera(s, {3.6f, 1.5f, 3.6f}, {1.0f, 1.3f, 0.8f}, 60, size);
   s.name = "haze-room";
   return s;
 }
