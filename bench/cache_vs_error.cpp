@@ -11,9 +11,10 @@
 // "corridor": the same zone sweep on scenes/smoke-corridor (the scene's view).
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,haze,corridor] [--chis 0.15,0.05,0.01] [--sphere-a 0.2,0.5,1]
-//                  [--rhos 0.1]
+//                  [--rhos 0.1] [--rmax R]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
-// accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier.)
+// accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
+// --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -231,6 +232,7 @@ double recordsAtError(std::vector<const Row*> pts, double e, bool* bound) {
 int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
+  double zone_rmax = -1;  // < 0: from the scene size
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -241,6 +243,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--chis")) chis = argv[i + 1];
     if (!std::strcmp(argv[i], "--sphere-a")) sphere_as = argv[i + 1];
     if (!std::strcmp(argv[i], "--rhos")) rhos = argv[i + 1];
+    if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
   }
   auto numbers = [](const std::string& list) {
     std::vector<double> v;
@@ -332,6 +335,7 @@ int main(int argc, char** argv) {
           for (double chi : chi_values) {
             CacheParams p;
             p.chi = chi;
+            p.rmax = zone_rmax;
             (z == VolumeZone::Adaptive ? p.rho : p.a) = knob;
             p.volume_zone = z;
             const std::string series = z == VolumeZone::Adaptive ? "aric" : std::string("aric-") + volumeZoneName(z);
