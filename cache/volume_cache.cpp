@@ -85,6 +85,12 @@ constexpr float kMaxTauRatio = 4.0f;
 // emission linear over the ball.
 constexpr float kNearFieldSpacing = 1.0f;
 
+// [choice] docs/method.md "Axis lengths": an adaptive axis starts at most this fraction of the
+// record's harmonic-mean surface distance R long (Ward's valid radius a R with a = 0.5). Without it
+// the axes ran to the walls (up to r_max = 0.32 x the scene extent) and the second-order model was
+// extrapolated over metres: the haze room's error stopped at 4.5 % whatever chi and rho.
+constexpr float kAxisHarmonicCap = 0.5f;
+
 struct SourceSet {
   std::vector<EqSource> src;
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
@@ -553,11 +559,14 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
     *out = R;
     return true;
   }
-  // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it.
+  // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it, at most
+  // kAxisHarmonicCap x the harmonic mean R of the sphere samples' surface distances ([choice]
+  // docs/method.md "Axis lengths").
   float init[kVolumeAxes];
+  const float r_cap = hits > 0 ? kAxisHarmonicCap * float(hits / inv_sum) : rmax_;
   for (int a = 0; a < kVolumeAxes; ++a) {
     SurfaceHit h;
-    float l = rmax_;
+    float l = std::min(rmax_, r_cap);
     ++*rays;
     if (tracer_.intersect(Ray{x, volumeAxis(a), rmax_}, &h)) l = std::min(l, h.t);
     l = std::min(l, min_hit[a]);

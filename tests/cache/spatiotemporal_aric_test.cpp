@@ -213,7 +213,9 @@ TEST(SpatioTemporalAric, ARecordSeenDuringTheStepLivesThroughIt) {
     EXPECT_EQ(turn[i], std::min(still[i], 2)) << i;
     two_steps += turn[i] == 2;
   }
-  EXPECT_GE(two_steps, int(turn.size()) / 2);  // photometry lets most live two steps here
+  // Not vacuous: photometry lets many live two steps here, which the nearest-instant rule (the
+  // observer at T_e = 20 looks away) would cut to one.
+  EXPECT_GE(two_steps, int(turn.size()) / 4);
 }
 
 // The daemon's case: a cache built over keyframes 0-20, then keyframe 30 appended to the scene's

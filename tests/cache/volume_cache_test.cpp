@@ -100,7 +100,7 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
   Scene sc = testing::mediumRoomBlack(12);
   RayTracer tracer(sc);
   RenderSettings ref_rs;
-  ref_rs.spp = 4096;  // reference noise ~2% relRMSE (measured: two seeds differ by 3.8%)
+  ref_rs.spp = 16384;  // reference noise ~1% relRMSE (4096 spp: two seeds differ by 3.8%)
   ref_rs.seed = 99;
   RenderStats rst;
   const Image ref = renderVolumePathTraced(sc, tracer, sc.camera, ref_rs, &rst);
@@ -109,7 +109,9 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
   for (float chi : {0.5f, 0.15f, 0.03f}) {
     VolumeCacheParams p = fastParams();
     p.chi = chi;
-    p.record_samples = 256;
+    // 1024 sphere samples: at 256 the records' own noise (~3 % here) hides the difference between
+    // chi 0.15 and 0.03 once the zones are short (docs/method.md "Axis lengths").
+    p.record_samples = 1024;
     p.fill_stride = 1;
     VolumeCache cache(sc, tracer, p);
     tbb::task_arena arena(2);
