@@ -62,17 +62,17 @@ class MemoEval {
     P r;
   };
   P get(double t, bool value_only) {
+    Entry* hit = nullptr;
     for (auto& m : memo_)
-      if (m.t == t && (m.full || value_only)) return m.r;
+      if (m.t == t) hit = &m;
+    if (hit && (hit->full || value_only)) return hit->r;
     ++*(value_only ? nv_ : n_);
-    P r = e_(t, value_only);
-    for (auto& m : memo_)
-      if (m.t == t) {  // a value-only entry, now evaluated in full
-        m = {t, true, r};
-        return r;
-      }
-    memo_.push_back({t, !value_only, r});
-    return r;
+    Entry e{t, !value_only, e_(t, value_only)};
+    if (hit)
+      *hit = e;  // a value-only entry, now evaluated in full
+    else
+      memo_.push_back(e);
+    return e.r;
   }
   Eval e_;
   uint64_t *n_, *nv_;
