@@ -560,13 +560,14 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
     return true;
   }
   // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it, at most
-  // kAxisHarmonicCap x the harmonic mean R of the sphere samples' surface distances ([choice]
-  // docs/method.md "Axis lengths").
+  // kAxisHarmonicCap x the harmonic mean R = n / sum_i 1/d_i of the sphere samples' surface
+  // distances (infinite when none hits; [choice] docs/method.md "Axis lengths"). The harmonic
+  // spheres below use the same R.
+  const float r_harmonic = hits > 0 ? float(hits / inv_sum) : kInfinity;
   float init[kVolumeAxes];
-  const float r_cap = hits > 0 ? kAxisHarmonicCap * float(hits / inv_sum) : rmax_;
   for (int a = 0; a < kVolumeAxes; ++a) {
     SurfaceHit h;
-    float l = std::min(rmax_, r_cap);
+    float l = std::min(rmax_, kAxisHarmonicCap * r_harmonic);
     ++*rays;
     if (tracer_.intersect(Ray{x, volumeAxis(a), rmax_}, &h)) l = std::min(l, h.t);
     l = std::min(l, min_hit[a]);
@@ -577,8 +578,7 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
   // where |x - x_i| / R_i < a); R = r_max when no sample hits a surface.
   float sphere_r = rmax_;
   if (params_.zone == VolumeCacheParams::Zone::SphereMin) sphere_r = std::min(min_any, rmax_);
-  if (params_.zone == VolumeCacheParams::Zone::SphereHarmonic && hits > 0)
-    sphere_r = std::min(float(hits / inv_sum), rmax_);
+  if (params_.zone == VolumeCacheParams::Zone::SphereHarmonic) sphere_r = std::min(r_harmonic, rmax_);
   sphere_r = std::clamp(params_.sphere_a * sphere_r, rmin_, rmax_);
   VolumeFitParams fp;
   fp.rho = params_.zone == VolumeCacheParams::Zone::Adaptive ? params_.rho : 0.0f;
