@@ -137,10 +137,6 @@ TEST(SpatioTemporalAric, IdenticalForOneAndTwoThreads) {
   EXPECT_EQ(img[0].pixels, img[1].pixels);
 }
 
-// The observer looks at the far (z = 0) wall at t = 0 and turns to the opposite wall from t = 10 on:
-// the records created at t = 0 are not visible to the camera at later keyframes, so the visibility
-// test cuts their lifetime to one keyframe step (two steps cut from the three the axis allows);
-// with an observer who keeps looking, visibility cuts nothing (photometry may still cut).
 // The observer of the visibility tests: in the smoke room at z = 3.5, looking at the z = 0 wall.
 Camera lookingAhead(const Scene& sc) {
   Camera c = sc.camera;
@@ -149,6 +145,10 @@ Camera lookingAhead(const Scene& sc) {
   return c;
 }
 
+// The observer looks at the far (z = 0) wall at t = 0 and turns to the opposite wall from t = 10 on:
+// the records created at t = 0 are not visible to the camera at later keyframes, so the visibility
+// test cuts their lifetime to one keyframe step (two steps cut from the three the axis allows);
+// with an observer who keeps looking, visibility cuts nothing (photometry may still cut).
 TEST(SpatioTemporalAric, VisibilityShortensLifetimesBehindATurningObserver) {
   const Scene sc = testing::smokeRoomKeyframed(8, kTimes, kSigma);
   const RayTracer tracer(sc);
