@@ -12,6 +12,9 @@ namespace smokevis {
 
 namespace {
 constexpr float kIndexScale = 1.5f;  // index boxes cover the relaxed zones of the render's second try
+// [choice] docs/method.md "Axis lengths": an axis starts at most this fraction of the record's
+// harmonic-mean hit distance R long (Ward's valid radius a R with a = 0.5), as volume records do.
+constexpr float kAxisHarmonicCap = 0.5f;
 
 Bounds3 worldFor(const Scene& scene, float rmax) {
   Bounds3 b = scene.bounds();
@@ -50,26 +53,8 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
   EquivalentSources eq(&scene, &tracer);
   const float cells = float(g.s.size());
   for (const HemisphereSample& h : g.s) {
-    if (h.L.isBlack()) continue;
     EquivalentSource e;
-    if (std::isfinite(h.dist)) {
-      e.pos = h.hit_p;
-      e.normal = h.hit_n;
-      // I = L d^2 / (N pdf), pdf = cos / pi; Reflector: divided by the patch cosine towards x_R.
-      e.I = h.L * (kPi * h.dist * h.dist / (cells * std::max(h.cos_theta, 1e-6f)));
-      const float ci = dot(h.hit_n, -h.wi);
-      if (ci >= 0.1f) {
-        e.kind = EqKind::Reflector;
-        e.I = e.I / ci;
-      } else {
-        e.kind = EqKind::Isotropic;
-      }
-    } else {
-      e.kind = EqKind::Directional;
-      e.pos = h.wi;
-      e.I = h.L * (kPi / (cells * std::max(h.cos_theta, 1e-6f)));
-    }
-    if (e.I.isFinite()) eq.add(e);
+    if (hemisphereSource(h, cells, &e)) eq.add(e);
   }
   double var_dir = 0;
   uint64_t rays = 0;
@@ -112,7 +97,11 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
     const int k = int(std::lround(th / kAricBeta)) % kAricAxes;  // sector centred on axis k
     len[k] = std::min(len[k], h.dist);
   }
-  for (float& l : len) l = std::min(std::max(l, r_floor), s_.rmax);
+  // At most kAxisHarmonicCap x the harmonic mean R of the samples' hit distances ([choice]
+  // docs/method.md "Axis lengths"): the equivalent sources' re-estimate, which the fits and the
+  // rho test use, drifts low as P nears the surfaces around the record, sampled sparsely from x_R.
+  const float cap = kAxisHarmonicCap * harmonicMeanDistance(g, /*hits_only=*/true);
+  for (float& l : len) l = std::min(std::max(std::min(l, cap), r_floor), s_.rmax);
 
   // 3. Translational models with the rho test (visibility re-tested along the axis).
   const std::vector<uint8_t> mask = eq.importantIndirect(p, n, s_.vis_indirect);

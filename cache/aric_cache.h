@@ -30,7 +30,12 @@ struct AricSettings {
   int samples = 256;                // hemisphere samples per record
   int direct_samples = 64;          // area-light samples per record
   int rho_samples = 8;              // rho-test points per axis
-  int vis_indirect = 16;            // indirect sources whose visibility the rho test checks
+  // Indirect sources whose visibility the fits and the rho test re-test at P (the k largest at x_R).
+  // [choice] docs/method.md "Visibility of indirect sources": 0 (was 16) — testing removes the
+  // sources P cannot see but cannot add the surfaces P sees and x_R did not, a one-sided error of
+  // first order in |RP| (Cornell box: -1.8 % at half an axis); untested, the two cancel to first
+  // order. Direct sources (hard shadows) are always re-tested.
+  int vis_indirect = 0;
   float pixel_floor = 1.5f;         // r_floor = max(rmin, pixel_floor pixel footprints) when filling from a camera
   uint64_t seed = 0;
   float time = 0.0f;                // simulation time of the smoke (scenes with media: record paths see it)

@@ -10,8 +10,8 @@
 //    Lambertian surface, whose *radiance* towards p is the same in every direction, so its intensity
 //    follows the patch's cosine: I(omega') = I_i (n_i . -omega') / (n_i . -omega_i). This is the
 //    direction-dependent I^eq_i(omega') of the slides; the isotropic form overestimates E when p
-//    moves (measured: +6% mean at 0.7 of an axis in a rho = 0.5 box; docs/method.md). Grazing hits
-//    (n_i . -omega_i < 0.1) stay isotropic.
+//    moves (measured: +6% mean at 0.7 of an axis in a rho = 0.5 box; docs/method.md). Only hits
+//    more grazing than kReflectorMinCos (cache/record_sampling.h) stay isotropic.
 //  * Emitter (a point drawn on an area light with area pdf p_A, M samples): Lambertian,
 //    I(omega') = L_e (n_e . -omega') / (M p_A): exact for the sample point wherever p moves.
 //  * PointLight (a point/spot light): the light itself, I(omega') = the light's spectral intensity

@@ -11,6 +11,40 @@ void hemisphereResolution(int samples, int* M, int* N) {
   *N = 3 * *M;
 }
 
+bool hemisphereSource(const HemisphereSample& h, float cells, EquivalentSource* e) {
+  if (h.L.isBlack()) return false;
+  *e = EquivalentSource{};
+  if (std::isfinite(h.dist)) {
+    e->pos = h.hit_p;
+    e->normal = h.hit_n;
+    // I = L d^2 / (N pdf), pdf = cos / pi; Reflector: divided by the patch cosine towards x_R.
+    e->I = h.L * (kPi * h.dist * h.dist / (cells * std::max(h.cos_theta, 1e-6f)));
+    const float ci = dot(h.hit_n, -h.wi);
+    if (ci >= kReflectorMinCos) {
+      e->kind = EqKind::Reflector;
+      e->I = e->I / ci;
+    } else {
+      e->kind = EqKind::Isotropic;
+    }
+  } else {
+    e->kind = EqKind::Directional;
+    e->pos = h.wi;
+    e->I = h.L * (kPi / (cells * std::max(h.cos_theta, 1e-6f)));
+  }
+  return e->I.isFinite();
+}
+
+float harmonicMeanDistance(const HemisphereGather& g, bool hits_only) {
+  double inv_sum = 0;
+  size_t hits = 0;
+  for (const HemisphereSample& h : g.s)
+    if (std::isfinite(h.dist)) {
+      inv_sum += 1.0 / std::max(h.dist, 1e-6f);
+      ++hits;
+    }
+  return inv_sum > 0 ? float(double(hits_only ? hits : g.s.size()) / inv_sum) : kInfinity;
+}
+
 void gatherHemisphere(const PathTracer& pt, const Vec3& p, const Frame& f, int samples, uint64_t seed,
                       uint64_t stream, HemisphereGather* out) {
   hemisphereResolution(samples, &out->M, &out->N);

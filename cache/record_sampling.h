@@ -47,6 +47,25 @@ void hemisphereResolution(int samples, int* M, int* N);
 void gatherHemisphere(const PathTracer& pt, const Vec3& p, const Frame& f, int samples, uint64_t seed,
                       uint64_t stream, HemisphereGather* out);
 
+// [choice] docs/method.md "Equivalent sources": a hemisphere hit is a Lambertian reflector source
+// (equivalent_sources.h) down to this patch cosine towards the record, n_i . -omega_i, and isotropic
+// only below it, where I_i / cos_i would overflow. Was 0.1: the isotropic form holds a grazing
+// patch's intensity when P moves, while the patch's true contribution grows as cos_i(omega') /
+// cos_i(omega_i) (up to 10x) on the side facing it and falls at most to 0 on the other, so on
+// average it under-estimates: the Cornell box's ARIC images were 4.8 % too dark at rho = 0.1.
+constexpr float kReflectorMinCos = 1e-3f;
+
+// The equivalent source of hemisphere sample h of a gather with `cells` cells (E = pi/cells sum L):
+// Reflector (or Isotropic below kReflectorMinCos) at the hit, Directional for an escaped ray.
+// False for a black sample or a non-finite intensity (no source).
+bool hemisphereSource(const HemisphereSample& h, float cells, EquivalentSource* e);
+
+// Harmonic mean distance R = n / sum_i 1/d_i of a gather's samples: over all n samples, escaped
+// ones counting as 1/d = 0 (Ward, Rubinstein & Clear 1988: the HMDIC radius), or (hits_only) over
+// the n samples that hit a surface, the distance scale of the surfaces around the record whatever
+// lies open. Infinity when no sample hits a surface.
+float harmonicMeanDistance(const HemisphereGather& g, bool hits_only = false);
+
 // Adds the direct-light equivalent sources at (p, n) to `eq` and returns E_direct at p (visible
 // ones). *var_lux gets the variance of the mean's photometric value (0 for exact sources).
 Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, const Vec3& n, int samples,

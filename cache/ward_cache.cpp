@@ -57,14 +57,11 @@ bool WardCache::createRecord(const PathTracer& pt, const Vec3& p, const Vec3& n,
   R->n = n;
   R->E = g.E;
   // Radii.
-  double inv_sum = 0;
   float dmin = kInfinity;
-  for (const HemisphereSample& h : g.s) {
-    if (std::isfinite(h.dist)) inv_sum += 1.0 / std::max(h.dist, 1e-6f);
+  for (const HemisphereSample& h : g.s)
     if (h.cos_theta > 0.173f) dmin = std::min(dmin, h.dist);  // ray-leak guard: elevation > 10 deg
-  }
   R->rmin_hit = dmin;
-  float rad = s_.variant == WardVariant::MDIC ? dmin : (inv_sum > 0 ? float(double(g.s.size()) / inv_sum) : kInfinity);
+  float rad = s_.variant == WardVariant::MDIC ? dmin : harmonicMeanDistance(g);
   // Gradients.
   Spectrum gt[3], gr[3];
   for (int i = 0; i < 3; ++i) gt[i] = gr[i] = Spectrum(0.0f);

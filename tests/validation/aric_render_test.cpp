@@ -87,10 +87,13 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
 // too dark whatever the quality. Physics checked against a converged path tracer, away from the
 // emitter (whose edge pixels measure camera-ray antialiasing, not the cache):
 //  * every shaded point is covered (no miss),
-//  * the mean luminance bias is bounded (15%) and within 3% at the tight setting, and
+//  * the mean luminance bias is within 4 % at loose rho and 2.5 % at the tight one (MDIC: 3 %), and
 //  * the error falls as the quality setting is tightened.
-// (ARIC's remaining bias at loose rho, -9% at rho = 0.3 here, is its extrapolation near corners,
-// where the equivalent-source check is blind; docs/method.md. MDIC is unbiased at both a.)
+// ARIC's bias was -9.2 % at rho = 0.3 and -2.9 % at rho = 0.03 here (now about -2.3 % and -1.8 %):
+// its equivalent-source re-estimate, which the fits and the rho test trust, drifted low away from
+// the record — grazing hits held isotropic, the visibility of indirect sources re-tested one-sidedly
+// and axes reaching the surrounding surfaces (docs/method.md "Equivalent sources", "Visibility of
+// indirect sources", "Axis lengths").
 TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
   const int W = 32, H = 32;
   const Scene s = smallCornellLikeBox(W, H);
@@ -126,7 +129,7 @@ TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
     const char* method;
     double rho, a, max_bias;
   };
-  const std::vector<std::vector<Setting>> ladders = {{{"aric", 0.3, 0.2, 0.15}, {"aric", 0.03, 0.2, 0.03}},
+  const std::vector<std::vector<Setting>> ladders = {{{"aric", 0.3, 0.2, 0.04}, {"aric", 0.03, 0.2, 0.025}},
                                                      {{"mdic", 0.1, 0.6, 0.03}, {"mdic", 0.1, 0.15, 0.03}}};
   for (const auto& ladder : ladders) {
     double prev = 1e30;
