@@ -8,10 +8,15 @@
 // = 0.225 1/m (the seed's record-count comparison), ARIC with adaptive vs spherical volume zones
 // (sphere-min, sphere-harmonic) at chi 0.15 / 0.05 / 0.01, and the volume records each zone kind
 // needs at the adaptive zones' error (log-log interpolation along its Pareto frontier). Scene
-// "corridor": the same zone sweep on scenes/smoke-corridor (the scene's view).
+// "corridor": the same zone sweep on scenes/smoke-corridor (the scene's view); "corridor2": the same
+// scene from a second camera, mid-corridor at eye height looking up at the hanging exit sign
+// (corridor2View). On the corridor scenes the pt rows are chosen after the ARIC rows so that their
+// wall times bracket the ARIC rows' (ptSppBracket), and each ARIC row gets pt's relRMSE at the same
+// wall time (log-log along the pt rows; "extrapolated" outside their range) and the ratio ARIC / pt
+// (issue 7's target: <= 1/3), whole image and away from emitters.
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
-//                  [--scenes cornell,spot,haze,corridor] [--chis 0.15,0.05,0.01] [--sphere-a 0.2,0.5,1]
-//                  [--rhos 0.1] [--rmax R]
+//                  [--scenes cornell,spot,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
+//                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size.)
@@ -147,7 +152,57 @@ struct Row {
   double records = 0, fill = 0, render = 0, total = 0, err = 0, err_ne = 0;
   double volume_records = 0, memory = 0, volume_record_bytes = 0, chi = 0;
   double knob = 0;  // volume-zone sweep: rho of the adaptive zones, a of the spheres
+  // Corridor scenes, ARIC rows: pt's relRMSE at this row's total time (whole image, away from
+  // emitters), how it was read ("interpolated" / "extrapolated"; empty: not computed).
+  double pt_err = 0, pt_err_ne = 0;
+  std::string equal_time;
+  // The same with the reference's own noise taken out of every error first (lessNoise): pt's at
+  // equal time interpolated along the pt rows' noise-free errors (rows within the noise left out).
+  double pt_err_less_noise = 0, pt_err_ne_less_noise = 0;
 };
+
+// The corridor's second view: mid-corridor at eye height (1, 1.7, 6) m, looking at the centre of
+// the hanging exit sign (1, 2.05, 10) m, 4 m ahead, past the second luminaire and under the smoke
+// layer; the scene's 55 degree field of view and aspect ratio.
+void corridor2View(Scene& s) {
+  s.camera.position = {1.0f, 1.7f, 6.0f};
+  s.camera.look_at = {1.0f, 2.05f, 10.0f};
+  s.camera.up = {0, 1, 0};
+}
+
+// pt's relRMSE at wall time t along the pt rows `pts` (log-log, between the two rows whose times
+// bracket t; outside their range along the line through the two nearest rows, *how =
+// "extrapolated"). Needs two rows with distinct times; NaN otherwise.
+double ptErrorAtTime(std::vector<const Row*> pts, double t, bool away, std::string* how) {
+  std::sort(pts.begin(), pts.end(), [](const Row* a, const Row* b) { return a->total < b->total; });
+  pts.erase(std::remove_if(pts.begin(), pts.end(), [&](const Row* r) { return !(r->total > 0) || !((away ? r->err_ne : r->err) > 0); }),
+            pts.end());
+  *how = "";
+  if (pts.size() < 2 || !(t > 0) || pts.front()->total == pts.back()->total) return std::nan("");
+  size_t i = 0;
+  while (i + 2 < pts.size() && pts[i + 1]->total < t) ++i;
+  const Row *a = pts[i], *b = pts[i + 1];
+  *how = t >= pts.front()->total && t <= pts.back()->total ? "interpolated" : "extrapolated";
+  const double ea = away ? a->err_ne : a->err, eb = away ? b->err_ne : b->err;
+  if (a->total == b->total) return std::sqrt(ea * eb);
+  const double u = (std::log(t) - std::log(a->total)) / (std::log(b->total) - std::log(a->total));
+  return std::exp(std::log(ea) + u * (std::log(eb) - std::log(ea)));
+}
+
+// An error against a reference with its own noise n (independent of the image's error), less that
+// noise in quadrature: sqrt(e^2 - n^2); NaN when e is within the noise.
+double lessNoise(double e, double n) { return e > n ? std::sqrt(e * e - n * n) : std::nan(""); }
+
+// pt sample counts whose wall times bracket [tmin, tmax], from a measured pt time per sample
+// `sec_per_spp`: the smallest multiple of 64 expected at >= 1.1 tmax, then down by factors of 4
+// (multiples of 16, at least 16 spp) to the first one expected at <= tmin / 1.1, ascending.
+std::vector<int> ptSppBracket(double sec_per_spp, double tmin, double tmax) {
+  const int hi = 64 * int(std::min(std::ceil(1.1 * tmax / sec_per_spp / 64), double(1 << 16)));
+  std::vector<int> v{std::max(hi, 64)};
+  while (v.back() / 4 >= 16 && v.back() * sec_per_spp > tmin / 1.1) v.push_back(std::max(16, v.back() / 4 / 16 * 16));
+  std::reverse(v.begin(), v.end());
+  return v;
+}
 
 // Log-log scatter plot: x = Row::*x (total seconds, or volume records), y = relRMSE; one colour per
 // series, points joined.
@@ -255,20 +310,31 @@ int main(int argc, char** argv) {
     return v;
   };
   const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
+  std::vector<std::string> scene_list;
+  for (size_t at = 0; at < scenes.size();) {
+    const size_t end = std::min(scenes.find(',', at), scenes.size());
+    scene_list.push_back(scenes.substr(at, end - at));
+    at = end + 1;
+  }
   std::vector<Row> rows;
   std::ofstream csv(out + "/cache_vs_error.csv");
   csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters,"
-         "volume_records,cache_memory_bytes,bytes_per_volume_record\n";
-  for (const std::string name : {"cornell", "spot", "haze", "corridor"}) {
-    if (scenes.find(name) == std::string::npos) continue;
-    const bool zones = name == "haze" || name == "corridor";  // the volume-zone sweep
+         "volume_records,cache_memory_bytes,bytes_per_volume_record,pt_relrmse_equal_time,"
+         "pt_relrmse_away_equal_time,aric_over_pt,aric_over_pt_away,equal_time,ref_noise,ref_noise_away,"
+         "pt_less_noise_equal_time,pt_away_less_noise_equal_time,aric_over_pt_less_noise,"
+         "aric_over_pt_away_less_noise\n";
+  for (const std::string name : {"cornell", "spot", "haze", "corridor", "corridor2"}) {
+    if (std::find(scene_list.begin(), scene_list.end(), name) == scene_list.end()) continue;
+    const bool corridor = name == "corridor" || name == "corridor2";
+    const bool zones = name == "haze" || corridor;  // the volume-zone sweep
     Scene scene = name == "spot"   ? spotScene(size)
                   : name == "haze" ? hazeScene(size)
                                    : loadScene(std::string(SMOKEVIS_SOURCE_DIR) +
                                                (name == "cornell" ? "/scenes/cornell-box/scene.json"
                                                                   : "/scenes/smoke-corridor/scene.json"));
     if (name == "cornell") scene.camera.width = scene.camera.height = size;
-    if (name == "corridor") {  // keep the view's aspect ratio
+    if (name == "corridor2") corridor2View(scene);
+    if (corridor) {  // keep the view's aspect ratio
       scene.camera.height = std::max(1, int(std::lround(double(size) * scene.camera.height / scene.camera.width)));
       scene.camera.width = size;
     }
@@ -290,6 +356,28 @@ int main(int argc, char** argv) {
       ref = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
       writeSpectralExr(ref, ref_path);
     }
+    double noise = 0, noise_ne = 0;  // one reference's own noise (zone sweeps)
+    auto writeCsv = [&](const Row& row) {
+      csv << name << ',' << row.method << ',' << row.setting << ',' << row.records << ',' << row.fill << ','
+          << row.render << ',' << row.total << ',' << row.err << ',' << row.err_ne << ',' << row.volume_records << ','
+          << row.memory << ',' << row.volume_record_bytes << ',';
+      if (!row.equal_time.empty())
+        csv << row.pt_err << ',' << row.pt_err_ne << ',' << row.err / row.pt_err << ',' << row.err_ne / row.pt_err_ne
+            << ',' << row.equal_time;
+      else
+        csv << ",,,,";
+      csv << ',';
+      if (zones) csv << noise << ',' << noise_ne;
+      else csv << ',';
+      csv << ',';
+      if (!row.equal_time.empty())
+        csv << row.pt_err_less_noise << ',' << row.pt_err_ne_less_noise << ','
+            << lessNoise(row.err, noise) / row.pt_err_less_noise << ','
+            << lessNoise(row.err_ne, noise_ne) / row.pt_err_ne_less_noise;
+      else
+        csv << ",,,";
+      csv << std::endl;
+    };
     auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
                    const std::string& series = "", double knob = 0) {
       RenderSettings r = rs;
@@ -311,9 +399,7 @@ int main(int argc, char** argv) {
       row.err = relRmse(res.image, ref);
       row.err_ne = relRmseMasked(res.image, ref, near);
       rows.push_back(row);
-      csv << name << ',' << row.method << ',' << setting << ',' << row.records << ',' << row.fill << ','
-          << row.render << ',' << row.total << ',' << row.err << ',' << row.err_ne << ',' << row.volume_records << ','
-          << row.memory << ',' << row.volume_record_bytes << std::endl;
+      if (!corridor) writeCsv(row);  // corridor rows: after the equal-time readout
       std::printf(
           "%-8s %-20s %-16s records %6.0f volume %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away "
           "from emitters %.4f) memory %.2f MB\n",
@@ -321,14 +407,77 @@ int main(int argc, char** argv) {
           row.total, row.err, row.err_ne, row.memory / 1e6);
       std::fflush(stdout);
     };
+    // Corridor scenes: pt rows whose times bracket the ARIC rows' (a 64-spp pt row measures pt's
+    // time per sample), then each ARIC row's pt relRMSE at equal wall time and the ratio ARIC / pt.
+    auto equalTime = [&] {
+      double tmin = 1e30, tmax = 0;
+      for (const Row& r : rows)
+        if (r.scene == name && r.method != "pt") tmin = std::min(tmin, r.total), tmax = std::max(tmax, r.total);
+      run("pt", "spp=64", 64, CacheParams{});
+      const double sec_per_spp = std::max(rows.back().total, 1e-6) / 64;
+      std::vector<int> spps = ptSppBracket(sec_per_spp, tmin, tmax);
+      for (int spp : spps)
+        if (spp != 64) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+      // Under a changing load the estimate can miss: extend by 1.5x until the pt rows reach tmax (at most 3).
+      for (int extra = 0; extra < 3 && rows.back().total < tmax; ++extra) {
+        spps.push_back(int(spps.back() * 1.5) / 16 * 16);
+        run("pt", "spp=" + std::to_string(spps.back()), spps.back(), CacheParams{});
+      }
+      std::vector<const Row*> pts;
+      for (const Row& r : rows)
+        if (r.scene == name && r.method == "pt") pts.push_back(&r);
+      std::vector<Row> clean;  // the pt rows with the reference's noise taken out (NaN rows dropped by ptErrorAtTime)
+      for (const Row* r : pts) {
+        clean.push_back(*r);
+        clean.back().err = lessNoise(r->err, noise);
+        clean.back().err_ne = lessNoise(r->err_ne, noise_ne);
+      }
+      std::vector<const Row*> cpts;
+      for (const Row& r : clean) cpts.push_back(&r);
+      for (Row& r : rows) {
+        if (r.scene != name || r.method == "pt") continue;
+        std::string how, how_ne;
+        r.pt_err = ptErrorAtTime(pts, r.total, false, &how);
+        r.pt_err_ne = ptErrorAtTime(pts, r.total, true, &how_ne);
+        r.equal_time = how;
+        std::string chow, chow_ne;
+        r.pt_err_less_noise = ptErrorAtTime(cpts, r.total, false, &chow);
+        r.pt_err_ne_less_noise = ptErrorAtTime(cpts, r.total, true, &chow_ne);
+        std::printf("%-9s equal time %7.2f s %-20s %-24s pt relRMSE %.4f (%s), ARIC/pt %.3f; away from emitters "
+                    "pt %.4f, ARIC/pt %.3f (target <= 0.333); %.0f B per volume record, cache %.2f MB\n",
+                    name.c_str(), r.total, r.method.c_str(), r.setting.c_str(), r.pt_err, how.c_str(),
+                    r.err / r.pt_err, r.pt_err_ne, r.err_ne / r.pt_err_ne, r.volume_record_bytes, r.memory / 1e6);
+        std::printf("%-9s            reference noise out: ARIC %.4f / pt %.4f (%s) = %.3f; away from emitters ARIC "
+                    "%.4f / pt %.4f (%s) = %.3f\n",
+                    name.c_str(), lessNoise(r.err, noise), r.pt_err_less_noise, chow.c_str(),
+                    lessNoise(r.err, noise) / r.pt_err_less_noise, lessNoise(r.err_ne, noise_ne), r.pt_err_ne_less_noise,
+                    chow_ne.c_str(), lessNoise(r.err_ne, noise_ne) / r.pt_err_ne_less_noise);
+      }
+      for (const Row& r : rows)
+        if (r.scene == name) writeCsv(r);
+      std::fflush(stdout);
+    };
     if (zones) {
       // The reference's own noise: a second reference, another seed (reported, not subtracted).
-      RenderSettings r2 = rs;
-      r2.seed = 98;
-      const Image ref2 = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
-      std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f)\n",
-                  name.c_str(), ref_spp, relRmse(ref2, ref), relRmse(ref2, ref) / std::sqrt(2.0));
-      for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+      const std::string ref2_path = out + "/ref2_" + name + "_" + std::to_string(size) + "_" + std::to_string(ref_spp) + ".exr";
+      Image ref2;
+      {
+        std::ifstream f(ref2_path);
+        if (f.good()) ref2 = readSpectralExr(ref2_path);
+      }
+      if (ref2.pixels.empty()) {
+        RenderSettings r2 = rs;
+        r2.seed = 98;
+        ref2 = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
+        writeSpectralExr(ref2, ref2_path);
+      }
+      noise = relRmse(ref2, ref) / std::sqrt(2.0);
+      noise_ne = relRmseMasked(ref2, ref, near) / std::sqrt(2.0);
+      std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f; away "
+                  "from emitters %.4f, ~%.4f)\n",
+                  name.c_str(), ref_spp, relRmse(ref2, ref), noise, relRmseMasked(ref2, ref, near), noise_ne);
+      if (!corridor)
+        for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
       // Adaptive zones over rho x chi (rho cuts their axes), spheres over a x chi (radius a R).
       for (VolumeZone z : kVolumeZones)
         for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
@@ -344,6 +493,7 @@ int main(int argc, char** argv) {
                     std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5),
                 cache_spp, p, series, knob);
           }
+      if (corridor) equalTime();
       // Records at equal error: for each adaptive point, the fewest records each spherical kind
       // needs for that relRMSE, over all its settings and at each a, and adaptive / sphere (issue 7's
       // target: <= 2/3 against sphere-harmonic).
@@ -375,6 +525,7 @@ int main(int argc, char** argv) {
       }
       plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
       plot(rows, name, out + "/cache_vs_error_" + name + "_records.png", false, &Row::volume_records);
+      if (corridor) plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
       continue;
     }
     for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
