@@ -344,18 +344,22 @@ int main(int argc, char** argv) {
     rs.threads = threads;
     rs.seed = 11;
     rs.spp = ref_spp;
-    const std::string ref_path = out + "/ref_" + name + "_" + std::to_string(size) + "_" + std::to_string(ref_spp) + ".exr";
-    Image ref;
-    {
-      std::ifstream f(ref_path);
-      if (f.good()) ref = readSpectralExr(ref_path);
-    }
-    if (ref.pixels.empty()) {
+    // A pt reference at ref_spp with `seed`, read from OUT/<prefix>_<scene>_<size>_<spp>.exr if a
+    // run left one there, else rendered and written there.
+    auto reference = [&](const std::string& prefix, uint64_t seed) {
+      const std::string path =
+          out + "/" + prefix + "_" + name + "_" + std::to_string(size) + "_" + std::to_string(ref_spp) + ".exr";
+      {
+        std::ifstream f(path);
+        if (f.good()) return readSpectralExr(path);
+      }
       RenderSettings r2 = rs;
-      r2.seed = 99;
-      ref = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
-      writeSpectralExr(ref, ref_path);
-    }
+      r2.seed = seed;
+      Image img = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
+      writeSpectralExr(img, path);
+      return img;
+    };
+    const Image ref = reference("ref", 99);
     double noise = 0, noise_ne = 0;  // one reference's own noise (zone sweeps)
     auto writeCsv = [&](const Row& row) {
       csv << name << ',' << row.method << ',' << row.setting << ',' << row.records << ',' << row.fill << ','
@@ -458,19 +462,9 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     };
     if (zones) {
-      // The reference's own noise: a second reference, another seed (reported, not subtracted).
-      const std::string ref2_path = out + "/ref2_" + name + "_" + std::to_string(size) + "_" + std::to_string(ref_spp) + ".exr";
-      Image ref2;
-      {
-        std::ifstream f(ref2_path);
-        if (f.good()) ref2 = readSpectralExr(ref2_path);
-      }
-      if (ref2.pixels.empty()) {
-        RenderSettings r2 = rs;
-        r2.seed = 98;
-        ref2 = renderWithMethod("pt", scene, tracer, scene.camera, r2, CacheParams{}).image;
-        writeSpectralExr(ref2, ref2_path);
-      }
+      // The reference's own noise: a second reference, another seed (reported; taken out only in
+      // the corridor scenes' "less noise" readout).
+      const Image ref2 = reference("ref2", 98);
       noise = relRmse(ref2, ref) / std::sqrt(2.0);
       noise_ne = relRmseMasked(ref2, ref, near) / std::sqrt(2.0);
       std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f; away "
