@@ -16,10 +16,12 @@
 // (issue 7's target: <= 1/3), whole image and away from emitters.
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
-//                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R]
+//                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
-// --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size.)
+// --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
+// --methods: which of the cornell / spot rows to run, e.g. "pt,aric" for large images, where
+// HMDIC's fill at a = 0.1 takes many minutes.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -287,6 +289,7 @@ double recordsAtError(std::vector<const Row*> pts, double e, bool* bound) {
 int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
+  std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot rows
   double zone_rmax = -1;  // < 0: from the scene size
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
@@ -299,6 +302,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--sphere-a")) sphere_as = argv[i + 1];
     if (!std::strcmp(argv[i], "--rhos")) rhos = argv[i + 1];
     if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
   }
   auto numbers = [](const std::string& list) {
     std::vector<double> v;
@@ -522,14 +526,18 @@ int main(int argc, char** argv) {
       if (corridor) plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
       continue;
     }
-    for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+    auto wanted = [&](const std::string& m) { return ("," + methods + ",").find("," + m + ",") != std::string::npos; };
+    if (wanted("pt"))
+      for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
     for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {
+      if (!wanted("aric")) break;
       CacheParams p;
       p.rho = rho;
       run("aric", "rho=" + std::to_string(rho).substr(0, 4), cache_spp, p);
     }
     for (const std::string m : {"mdic", "hmdic"})
       for (double a : {0.6, 0.4, 0.25, 0.15, 0.1}) {
+        if (!wanted(m)) break;
         CacheParams p;
         p.a = a;
         run(m, "a=" + std::to_string(a).substr(0, 4), cache_spp, p);
