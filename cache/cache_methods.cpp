@@ -5,12 +5,19 @@
 
 namespace smokevis {
 
+// [choice] docs/method.md "Surface records in smoke": in a scene with media a surface record traces
+// this many times --record-samples hemisphere paths. Those paths cross the smoke, and their
+// radiance carries its in-scattering (a heavy-tailed estimate): at 256 the surface records' noise
+// was most of the smoke corridor's error away from the emitters (0.19 -> 0.12 with 1024), at about
+// 1.5 s more of a ~25 s fill that the volume records dominate.
+constexpr int kMediumSurfaceSampleFactor = 4;
+
 AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed) {
   AricSettings s;
   s.rho = float(p.rho);
   s.alpha_max = float(p.alpha_max_deg) * kPi / 180.0f;
   defaultRadii(scene, p.rmin, p.rmax, &s.rmin, &s.rmax);
-  s.samples = std::max(12, p.record_samples);
+  s.samples = std::max(12, p.record_samples) * (scene.media.empty() ? 1 : kMediumSurfaceSampleFactor);
   s.direct_samples = std::max(8, p.record_samples / 4);
   s.seed = seed;
   return s;

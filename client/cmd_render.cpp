@@ -109,7 +109,7 @@ const CommandRegistration reg(10, [](CLI::App& app) {
   g->add_option("--alpha-max", o->cache.alpha_max_deg, "Largest normal deviation a record accepts, degrees")->capture_default_str()->check(CLI::Range(0.0, 90.0));
   g->add_option("--rmin", o->cache.rmin, "Smallest record zone, m (< 0: from the scene size)")->capture_default_str();
   g->add_option("--rmax", o->cache.rmax, "Largest record zone, m (< 0: from the scene size)")->capture_default_str();
-  g->add_option("--record-samples", o->cache.record_samples, "Hemisphere samples per record")->capture_default_str()->check(CLI::Range(1, 1 << 20));
+  g->add_option("--record-samples", o->cache.record_samples, "Hemisphere samples per record (surface records in a scene with smoke: 4x)")->capture_default_str()->check(CLI::Range(1, 1 << 20));
   g->add_option("--a", o->cache.a, "Ward accuracy a (MDIC/HMDIC; the spherical volume zones' radius a R)")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
   g->add_option("--chi", o->cache.chi, "Volume-record coverage tolerance")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
   g->add_option("--volume-zone", o->volume_zone,
