@@ -66,6 +66,7 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
   RenderSettings rs;
   rs.spp = 512;
   const MethodResult ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{});
+  const std::vector<uint8_t> near = nearEmitterMask(s, tracer);
   rs.spp = 4;  // antialiased like the reference (hard edges at pixel centres would count as error)
   double prev = 1e30;
   for (double rho : {0.4, 0.05}) {
@@ -73,8 +74,12 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
     p.record_samples = 256;
     p.rho = rho;
     const MethodResult a = renderWithMethod("aric", s, tracer, s.camera, rs, p);
-    const double e = relRmseLuminance(a.image, ref.image);
-    std::printf("rho %.2f: records %d relRMSE %.4f\n", rho, a.stats["records"].get<int>(), e);
+    // Away from the emitter: at 4 spp its edge pixels' antialiasing noise is most of the
+    // whole-image error (0.115 at both rho) and hides the cache's.
+    double bias, e;
+    maskedBiasAndRmse(a.image, ref.image, near, &bias, &e);
+    std::printf("rho %.2f: records %d relRMSE away from the emitter %.4f (whole image %.4f)\n", rho,
+                a.stats["records"].get<int>(), e, relRmseLuminance(a.image, ref.image));
     EXPECT_LT(e, prev) << "smaller rho must lower the error";
     EXPECT_LT(e, 0.15) << "ARIC luminance relRMSE vs pt at rho " << rho;
     prev = e;
@@ -104,25 +109,8 @@ TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
   rs.threads = 2;
   const Image ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{}).image;
   // Pixels at least 2 pixels away from any pixel whose centre sees the emitter.
-  std::vector<uint8_t> near(size_t(W) * H, 0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      SurfaceHit h;
-      if (!tracer.intersect(s.camera.generateRay(x + 0.5f, y + 0.5f), &h) || h.light < 0) continue;
-      for (int dy = -2; dy <= 2; ++dy)
-        for (int dx = -2; dx <= 2; ++dx)
-          if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near[size_t(y + dy) * W + x + dx] = 1;
-    }
-  auto measure = [&](const Image& a, double* bias, double* rmse) {
-    double sx = 0, sr = 0, num = 0, den = 0;
-    for (size_t i = 0; i < a.pixels.size(); ++i) {
-      if (near[i]) continue;
-      const double x = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
-      sx += x, sr += r, num += (x - r) * (x - r), den += r * r;
-    }
-    *bias = sx / sr - 1.0;
-    *rmse = std::sqrt(num / den);
-  };
+  const std::vector<uint8_t> near = nearEmitterMask(s, tracer);
+  auto measure = [&](const Image& a, double* bias, double* rmse) { maskedBiasAndRmse(a, ref, near, bias, rmse); };
   rs.spp = 8;
   rs.seed = 1;
   struct Setting {
