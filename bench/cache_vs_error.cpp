@@ -33,6 +33,7 @@
 #include <string>
 #include <vector>
 
+#include "cache/cache_common.h"
 #include "cache/render_methods.h"
 #include "core/image_compare.h"
 #include "core/film.h"
@@ -121,33 +122,6 @@ Scene hazeScene(int size) {
 
 // Luminance relRMSE, sqrt(sum (a - r)^2 / sum r^2) (core/image_compare.h).
 double relRmse(const Image& a, const Image& ref) { return luminanceRelRMSE(a, ref); }
-
-// The same over the pixels not in `skip`.
-double relRmseMasked(const Image& a, const Image& ref, const std::vector<uint8_t>& skip) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.pixels.size(); ++i) {
-    if (skip[i]) continue;
-    const double y = photometric(a.pixels[i]), r = photometric(ref.pixels[i]);
-    num += (y - r) * (y - r);
-    den += r * r;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
-}
-
-// Pixels within 2 px of a pixel whose centre ray hits an emitter.
-std::vector<uint8_t> nearEmitters(const Scene& scene, const RayTracer& tracer) {
-  const int W = scene.camera.width, H = scene.camera.height;
-  std::vector<uint8_t> near(size_t(W) * H, 0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x) {
-      SurfaceHit h;
-      if (!tracer.intersect(scene.camera.generateRay(x + 0.5f, y + 0.5f), &h) || h.light < 0) continue;
-      for (int dy = -2; dy <= 2; ++dy)
-        for (int dx = -2; dx <= 2; ++dx)
-          if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near[size_t(y + dy) * W + x + dx] = 1;
-    }
-  return near;
-}
 
 struct Row {
   std::string scene, method, setting;  // method: the series (aric volume zones: "aric-sphere-min", ...)
@@ -343,7 +317,7 @@ int main(int argc, char** argv) {
       scene.camera.width = size;
     }
     RayTracer tracer(scene);
-    const std::vector<uint8_t> near = nearEmitters(scene, tracer);
+    const std::vector<uint8_t> near = pixelsNearEmitters(tracer, scene.camera);
     RenderSettings rs;
     rs.threads = threads;
     rs.seed = 11;
@@ -405,7 +379,7 @@ int main(int argc, char** argv) {
       row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
       row.total = res.stats.value("wall_seconds", 0.0);
       row.err = relRmse(res.image, ref);
-      row.err_ne = relRmseMasked(res.image, ref, near);
+      row.err_ne = luminanceRelRMSE(res.image, ref, near);
       rows.push_back(row);
       if (!corridor) writeCsv(row);  // corridor rows: after the equal-time readout
       std::printf(
@@ -470,10 +444,10 @@ int main(int argc, char** argv) {
       // the corridor scenes' "less noise" readout).
       const Image ref2 = reference("ref2", 98);
       noise = relRmse(ref2, ref) / std::sqrt(2.0);
-      noise_ne = relRmseMasked(ref2, ref, near) / std::sqrt(2.0);
+      noise_ne = luminanceRelRMSE(ref2, ref, near) / std::sqrt(2.0);
       std::printf("%-8s reference %d spp: two seeds differ by relRMSE %.4f (one reference's noise ~%.4f; away "
                   "from emitters %.4f, ~%.4f)\n",
-                  name.c_str(), ref_spp, relRmse(ref2, ref), noise, relRmseMasked(ref2, ref, near), noise_ne);
+                  name.c_str(), ref_spp, relRmse(ref2, ref), noise, luminanceRelRMSE(ref2, ref, near), noise_ne);
       if (!corridor)
         for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
       // Adaptive zones over rho x chi (rho cuts their axes), spheres over a x chi (radius a R).

@@ -36,6 +36,20 @@ PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray) {
   return h;
 }
 
+std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& camera, int margin) {
+  const int W = camera.width, H = camera.height;
+  std::vector<uint8_t> near(size_t(W) * H, 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      SurfaceHit h;
+      if (!tracer.intersect(camera.generateRay(x + 0.5f, y + 0.5f), &h) || h.light < 0) continue;
+      for (int dy = -margin; dy <= margin; ++dy)
+        for (int dx = -margin; dx <= margin; ++dx)
+          if (x + dx >= 0 && y + dy >= 0 && x + dx < W && y + dy < H) near[size_t(y + dy) * W + x + dx] = 1;
+    }
+  return near;
+}
+
 Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s, int spp) {
   sampler.startPixelSample(x, y, uint32_t(s));
   const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();

@@ -36,6 +36,11 @@ struct PrimaryHit {
   bool valid = false;
 };
 PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray);
+// 1 for the camera's pixels within `margin` pixels of a pixel whose centre ray sees an emitter,
+// else 0 (row-major): those pixels' error against a reference is mostly the camera samples'
+// antialiasing of the emitter's edge, the same for every method, so the caches' benchmarks and
+// tests also measure "away from emitters".
+std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& camera, int margin = 2);
 
 // Irradiance at a shading point for the pixel loop: returns false if the cache cannot answer
 // (the loop then counts a miss and uses `fallback`).

@@ -1,5 +1,6 @@
 #include "core/image_compare.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
@@ -86,6 +87,27 @@ nlohmann::json toJson(const ImageComparison& c) {
     bands.push_back(j);
   }
   return {{"width", c.width}, {"height", c.height}, {"luminance", statsJson(c.luminance)}, {"bands", bands}};
+}
+
+double luminanceRelRMSE(const Image& a, const Image& reference, const std::vector<uint8_t>& skip) {
+  double num = 0, den = 0;
+  for (size_t i = 0; i < a.pixels.size() && i < reference.pixels.size(); ++i) {
+    if (i < skip.size() && skip[i]) continue;
+    const double x = photometric(a.pixels[i]), r = photometric(reference.pixels[i]);
+    num += (x - r) * (x - r);
+    den += r * r;
+  }
+  return std::sqrt(num / std::max(den, 1e-30));
+}
+
+double luminanceBias(const Image& a, const Image& reference, const std::vector<uint8_t>& skip) {
+  double sx = 0, sr = 0;
+  for (size_t i = 0; i < a.pixels.size() && i < reference.pixels.size(); ++i) {
+    if (i < skip.size() && skip[i]) continue;
+    sx += photometric(a.pixels[i]);
+    sr += photometric(reference.pixels[i]);
+  }
+  return sx / std::max(sr, 1e-30) - 1.0;
 }
 
 }  // namespace smokevis

@@ -9,6 +9,7 @@
 //   fractionOver[k]    = fraction of pixels whose relative error exceeds 1 %, 5 %, 10 %
 // Non-finite pixels in A count as errors of 100 % (and are counted in nonfinite).
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,10 @@ ImageComparison compareImages(const Image& a, const Image& b, const std::string&
                               const std::string& file_b = "");
 // Luminance relRMSE alone (the benchmarks' convergence measure).
 double luminanceRelRMSE(const Image& a, const Image& reference);
+// The same over the pixels whose `skip` entry is 0 (e.g. away from emitters, the caches'
+// benchmarks), and the mean luminance bias there, sum x / sum r - 1.
+double luminanceRelRMSE(const Image& a, const Image& reference, const std::vector<uint8_t>& skip);
+double luminanceBias(const Image& a, const Image& reference, const std::vector<uint8_t>& skip);
 nlohmann::json toJson(const ImageComparison& c);
 
 }  // namespace smokevis

@@ -50,3 +50,16 @@ TEST(ImageCompare, NonFinitePixelsCount) {
   EXPECT_EQ(s.nonfinite, 2u);
   EXPECT_DOUBLE_EQ(s.fraction_over[2], 0.5);
 }
+
+TEST(ImageCompare, MaskedRelRmseAndBiasSkipTheMaskedPixels) {
+  // Pixel 0 is 10x too bright but masked; the others are 2 % too dark.
+  Image a(2, 2), b(2, 2);
+  for (size_t i = 0; i < b.pixels.size(); ++i) {
+    b.pixels[i] = Spectrum(1.0f);
+    a.pixels[i] = Spectrum(i == 0 ? 10.0f : 0.98f);
+  }
+  const std::vector<uint8_t> skip = {1, 0, 0, 0};
+  EXPECT_NEAR(luminanceRelRMSE(a, b, skip), 0.02, 1e-5);
+  EXPECT_NEAR(luminanceBias(a, b, skip), -0.02, 1e-5);
+  EXPECT_GT(luminanceRelRMSE(a, b, {0, 0, 0, 0}), 4.0);  // unmasked, pixel 0 dominates
+}

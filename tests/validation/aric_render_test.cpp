@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cache/aric_cache.h"
+#include "cache/cache_common.h"
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/geometry.h"
@@ -66,7 +67,7 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
   RenderSettings rs;
   rs.spp = 512;
   const MethodResult ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{});
-  const std::vector<uint8_t> near = nearEmitterMask(s, tracer);
+  const std::vector<uint8_t> near = pixelsNearEmitters(tracer, s.camera);
   rs.spp = 4;  // antialiased like the reference (hard edges at pixel centres would count as error)
   double prev = 1e30;
   for (double rho : {0.4, 0.05}) {
@@ -76,8 +77,7 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
     const MethodResult a = renderWithMethod("aric", s, tracer, s.camera, rs, p);
     // Away from the emitter: at 4 spp its edge pixels' antialiasing noise is most of the
     // whole-image error (0.115 at both rho) and hides the cache's.
-    double bias, e;
-    maskedBiasAndRmse(a.image, ref.image, near, &bias, &e);
+    const double e = luminanceRelRMSE(a.image, ref.image, near);
     std::printf("rho %.2f: records %d relRMSE away from the emitter %.4f (whole image %.4f)\n", rho,
                 a.stats["records"].get<int>(), e, relRmseLuminance(a.image, ref.image));
     EXPECT_LT(e, prev) << "smaller rho must lower the error";
@@ -109,8 +109,11 @@ TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
   rs.threads = 2;
   const Image ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{}).image;
   // Pixels at least 2 pixels away from any pixel whose centre sees the emitter.
-  const std::vector<uint8_t> near = nearEmitterMask(s, tracer);
-  auto measure = [&](const Image& a, double* bias, double* rmse) { maskedBiasAndRmse(a, ref, near, bias, rmse); };
+  const std::vector<uint8_t> near = pixelsNearEmitters(tracer, s.camera);
+  auto measure = [&](const Image& a, double* bias, double* rmse) {
+    *bias = luminanceBias(a, ref, near);
+    *rmse = luminanceRelRMSE(a, ref, near);
+  };
   rs.spp = 8;
   rs.seed = 1;
   struct Setting {
