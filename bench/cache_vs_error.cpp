@@ -278,22 +278,22 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
   }
-  auto numbers = [](const std::string& list) {
-    std::vector<double> v;
+  auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
+    std::vector<std::string> v;
     for (size_t at = 0; at < list.size();) {
       const size_t end = std::min(list.find(',', at), list.size());
-      v.push_back(std::atof(list.substr(at, end - at).c_str()));
+      v.push_back(list.substr(at, end - at));
       at = end + 1;
     }
     return v;
   };
+  auto numbers = [&](const std::string& list) {
+    std::vector<double> v;
+    for (const std::string& w : words(list)) v.push_back(std::atof(w.c_str()));
+    return v;
+  };
   const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
-  std::vector<std::string> scene_list;
-  for (size_t at = 0; at < scenes.size();) {
-    const size_t end = std::min(scenes.find(',', at), scenes.size());
-    scene_list.push_back(scenes.substr(at, end - at));
-    at = end + 1;
-  }
+  const std::vector<std::string> scene_list = words(scenes), method_list = words(methods);
   std::vector<Row> rows;
   std::ofstream csv(out + "/cache_vs_error.csv");
   csv << "scene,method,setting,records,fill_s,render_s,total_s,lum_relrmse,lum_relrmse_away_from_emitters,"
@@ -500,7 +500,9 @@ int main(int argc, char** argv) {
       if (corridor) plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
       continue;
     }
-    auto wanted = [&](const std::string& m) { return ("," + methods + ",").find("," + m + ",") != std::string::npos; };
+    auto wanted = [&](const std::string& m) {
+      return std::find(method_list.begin(), method_list.end(), m) != method_list.end();
+    };
     if (wanted("pt"))
       for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
     for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {

@@ -90,14 +90,14 @@ nlohmann::json toJson(const ImageComparison& c) {
 }
 
 double luminanceRelRMSE(const Image& a, const Image& reference, const std::vector<uint8_t>& skip) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.pixels.size() && i < reference.pixels.size(); ++i) {
-    if (i < skip.size() && skip[i]) continue;
-    const double x = photometric(a.pixels[i]), r = photometric(reference.pixels[i]);
-    num += (x - r) * (x - r);
-    den += r * r;
-  }
-  return std::sqrt(num / std::max(den, 1e-30));
+  const std::vector<float> ya = luminanceOf(a), yr = luminanceOf(reference);
+  std::vector<float> x, r;
+  for (size_t i = 0; i < ya.size() && i < yr.size(); ++i)
+    if (i >= skip.size() || !skip[i]) {
+      x.push_back(ya[i]);
+      r.push_back(yr[i]);
+    }
+  return compareValues(x, r).rel_rmse;
 }
 
 double luminanceBias(const Image& a, const Image& reference, const std::vector<uint8_t>& skip) {
