@@ -198,22 +198,17 @@ bool AricCache::lookupRelaxed(const Vec3& p, const Vec3& n, Spectrum* E) const {
 bool AricCache::covered(const Vec3& p, const Vec3& n) const {
   // The zone + normal + front tests, without evaluating the models; stops at the first record.
   const AricQuery q(p, n, lp_);
-  bool any = false;
-  zone_index_.forEachContaining(p, [&](uint32_t id) {
+  return zone_index_.anyContaining(p, [&](uint32_t id) {
     AricHit hit;
-    any = aricInZone(records_[id], q, &hit);
-    return !any;  // continue while not covered
+    return aricInZone(records_[id], q, &hit);
   });
-  return any;
 }
 
 void AricCache::insert(AricRecord&& R) {
   R.id = uint32_t(records_.size());
-  const Bounds3 relaxed = R.bounds(kIndexScale);
-  // The zone box lies inside the relaxed one; a record on the relaxed index's overflow list goes
-  // on the zone index's too, so both visit a point's records in the same order.
-  zone_index_.insert(R.id, R.zoneBounds(), !index_.inWorld(relaxed));
-  index_.insert(R.id, relaxed);
+  // Both indexes visit a point's records in id order (cache/record_index.h).
+  zone_index_.insert(R.id, R.zoneBounds());
+  index_.insert(R.id, R.bounds(kIndexScale));
   records_.push_back(std::move(R));
 }
 

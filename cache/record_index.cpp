@@ -16,9 +16,9 @@ void RecordIndex::reset(const Bounds3& world, int leaf_capacity, int max_depth) 
   nodes_.push_back(std::move(root));
 }
 
-void RecordIndex::insert(uint32_t id, const Bounds3& b, bool overflow) {
+void RecordIndex::insert(uint32_t id, const Bounds3& b) {
   ++count_;
-  if (overflow || !inWorld(b)) {
+  if (!inWorld(b)) {
     overflow_.push_back(id);
     overflow_box_.push_back(b);
     return;
@@ -28,6 +28,10 @@ void RecordIndex::insert(uint32_t id, const Bounds3& b, bool overflow) {
 
 void RecordIndex::insertAt(int n, const Ref& r) {
   if (nodes_[n].child >= 0) {
+    if (!movable(r.box, nodes_[n].b)) {  // larger than a child: kept here
+      nodes_[n].items.push_back(r);
+      return;
+    }
     const int c0 = nodes_[n].child;
     for (int c = 0; c < 8; ++c)
       if (overlaps(nodes_[c0 + c].b, r.box)) insertAt(c0 + c, r);
@@ -38,8 +42,8 @@ void RecordIndex::insertAt(int n, const Ref& r) {
 }
 
 void RecordIndex::split(int n) {
-  // Splitting must reduce something: if some child would receive every reference (boxes covering
-  // the node, or touching its faces), keep the leaf and let it grow instead.
+  // Splitting must reduce something: if no box is small enough to move down, or some child would
+  // receive every box that is (boxes touching the node's faces), keep the leaf and let it grow.
   const Bounds3 b = nodes_[n].b;
   const Vec3 c = b.center();
   Bounds3 cb[8];
@@ -47,13 +51,17 @@ void RecordIndex::split(int n) {
     cb[i].lo = {(i & 1) ? c.x : b.lo.x, (i & 2) ? c.y : b.lo.y, (i & 4) ? c.z : b.lo.z};
     cb[i].hi = {(i & 1) ? b.hi.x : c.x, (i & 2) ? b.hi.y : c.y, (i & 4) ? b.hi.z : c.z};
   }
-  for (int i = 0; i < 8; ++i) {
+  size_t moving = 0;
+  for (const Ref& r : nodes_[n].items) moving += movable(r.box, b) ? 1 : 0;
+  bool useful = moving > 0;
+  for (int i = 0; i < 8 && useful; ++i) {
     size_t cnt = 0;
-    for (const Ref& r : nodes_[n].items) cnt += overlaps(cb[i], r.box) ? 1 : 0;
-    if (cnt == nodes_[n].items.size()) {
-      nodes_[n].capacity *= 2;
-      return;
-    }
+    for (const Ref& r : nodes_[n].items) cnt += movable(r.box, b) && overlaps(cb[i], r.box) ? 1 : 0;
+    useful = cnt < moving;
+  }
+  if (!useful) {
+    nodes_[n].capacity *= 2;
+    return;
   }
   const int c0 = int(nodes_.size());
   const uint8_t depth = uint8_t(nodes_[n].depth + 1);
@@ -67,19 +75,22 @@ void RecordIndex::split(int n) {
   std::vector<Ref> items = std::move(nodes_[n].items);
   nodes_[n].items.clear();
   nodes_[n].child = c0;
-  for (const Ref& r : items)
+  for (const Ref& r : items) {
+    if (!movable(r.box, b)) {
+      nodes_[n].items.push_back(r);
+      continue;
+    }
     for (int i = 0; i < 8; ++i)
       if (overlaps(nodes_[c0 + i].b, r.box)) insertAt(c0 + i, r);
+  }
 }
 
 void RecordIndex::removeAt(int n, uint32_t id, const Bounds3& b) {
-  if (nodes_[n].child >= 0) {
-    for (int c = 0; c < 8; ++c)
-      if (overlaps(nodes_[nodes_[n].child + c].b, b)) removeAt(nodes_[n].child + c, id, b);
-    return;
-  }
   auto& it = nodes_[n].items;
   it.erase(std::remove_if(it.begin(), it.end(), [&](const Ref& r) { return r.id == id; }), it.end());
+  if (nodes_[n].child >= 0)
+    for (int c = 0; c < 8; ++c)
+      if (overlaps(nodes_[nodes_[n].child + c].b, b)) removeAt(nodes_[n].child + c, id, b);
 }
 
 void RecordIndex::update(uint32_t id, const Bounds3& old_bounds, const Bounds3& new_bounds) {
@@ -106,13 +117,11 @@ std::vector<uint32_t> RecordIndex::overlapping(const Bounds3& b) const {
       const int n = stack.back();
       stack.pop_back();
       const Node& nd = nodes_[n];
-      if (nd.child >= 0) {
+      for (const Ref& r : nd.items)
+        if (overlaps(r.box, b)) out.push_back(r.id);
+      if (nd.child >= 0)
         for (int c = 0; c < 8; ++c)
           if (overlaps(nodes_[nd.child + c].b, b)) stack.push_back(nd.child + c);
-      } else {
-        for (const Ref& r : nd.items)
-          if (overlaps(r.box, b)) out.push_back(r.id);
-      }
     }
   }
   std::sort(out.begin(), out.end());
@@ -124,6 +133,24 @@ size_t RecordIndex::memoryBytes() const {
   size_t m = nodes_.capacity() * sizeof(Node) + overflow_.capacity() * (sizeof(uint32_t) + sizeof(Bounds3));
   for (const Node& n : nodes_) m += n.items.capacity() * sizeof(Ref);
   return m;
+}
+
+size_t RecordIndex::references() const {
+  size_t m = overflow_.size();
+  for (const Node& n : nodes_) m += n.items.size();
+  return m;
+}
+
+size_t RecordIndex::boxesTestedAt(const Vec3& p) const {
+  size_t m = overflow_.size();
+  if (nodes_.empty() || !nodes_[0].b.contains(p)) return m;
+  for (int n = 0;;) {
+    const Node& nd = nodes_[n];
+    m += nd.items.size();
+    if (nd.child < 0) return m;
+    const Vec3 c = nd.b.center();
+    n = nd.child + (p.x > c.x ? 1 : 0) + (p.y > c.y ? 2 : 0) + (p.z > c.z ? 4 : 0);
+  }
 }
 
 }  // namespace smokevis

@@ -203,16 +203,15 @@ void WardCache::insert(WardRecord&& R) {
 
 void WardCache::insertIntoIndexes(const WardRecord& R, const Bounds3& box) {
   // The zone box (influence a R; neighbour clamping only shrinks R later, widened against rounding
-  // relative to R and to the coordinates) lies inside the grown one; a record on the grown index's
-  // overflow list goes on the zone index's too, so both visit a point's records in the same (id)
-  // order.
+  // relative to R and to the coordinates) lies inside the grown one; both indexes visit a point's
+  // records in id order (cache/record_index.h).
   const float ar = s_.a * R.R;
   const float m = std::max(std::max(std::fabs(R.p.x), std::fabs(R.p.y)), std::fabs(R.p.z));
   const float e = ar * 1.001f + 1e-6f * (m + ar);
   Bounds3 zb;
   zb.lo = R.p - Vec3{e, e, e};
   zb.hi = R.p + Vec3{e, e, e};
-  zone_index_.insert(R.id, zb, !index_.inWorld(box));
+  zone_index_.insert(R.id, zb);
   index_.insert(R.id, box);
 }
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <random>
 #include <set>
 
@@ -41,6 +43,7 @@ TEST(RecordIndex, PointQueriesMatchBruteForce) {
     got.insert(seen.begin(), seen.end());
     EXPECT_EQ(got.size(), seen.size()) << "an item was reported twice";
     EXPECT_EQ(want, got);
+    EXPECT_TRUE(std::is_sorted(seen.begin(), seen.end())) << "visits must be in id order (the caches' sums)";
   }
   Bounds3 q;
   q.lo = {2, 1, 1};
@@ -51,6 +54,41 @@ TEST(RecordIndex, PointQueriesMatchBruteForce) {
         boxes[i].lo.z <= q.hi.z && boxes[i].hi.z >= q.lo.z)
       want.push_back(i);
   EXPECT_EQ(idx.overlapping(q), want);
+}
+
+// Large zones among many small ones (Ward spheres by open floor next to records on a bookshelf's
+// books): the small ones make fine leaves; a large box must not be copied into every fine leaf it
+// overlaps (that cost gigabytes for ~3 000 MDIC records in a furnished office). Queries stay exact.
+TEST(RecordIndex, LargeBoxesAmongSmallOnesAreNotReplicatedThroughTheirVolume) {
+  Bounds3 world;
+  world.expand({0, 0, 0});
+  world.expand({10, 10, 10});
+  RecordIndex idx(world, 8);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> U(0, 1);
+  std::vector<Bounds3> boxes;
+  auto add = [&](const Vec3& c, float r) {
+    Bounds3 b;
+    b.lo = c - Vec3{r, r, r};
+    b.hi = c + Vec3{r, r, r};
+    idx.insert(uint32_t(boxes.size()), b);
+    boxes.push_back(b);
+  };
+  // 4 000 small boxes along a wall (the plane z = 5), 200 large ones across it.
+  for (int i = 0; i < 4000; ++i) add({10 * U(rng), 10 * U(rng), 5 + 0.1f * U(rng)}, 0.01f + 0.02f * U(rng));
+  for (int i = 0; i < 200; ++i) add({3 + 4 * U(rng), 3 + 4 * U(rng), 3 + 4 * U(rng)}, 2 + U(rng));
+  // Copied into every leaf they overlap, the large boxes sat in each fine leaf along the wall: 965
+  // references per item here (177 MB). Stored at their own size's level: at most 8 per box.
+  EXPECT_LE(idx.references(), 8 * boxes.size()) << idx.nodeCount() << " nodes";
+  EXPECT_LT(idx.memoryBytes(), size_t(4) << 20);
+  for (int q = 0; q < 3000; ++q) {
+    const Vec3 p = q % 2 ? Vec3{10 * U(rng), 10 * U(rng), 5 + 0.1f * U(rng)} : Vec3{10 * U(rng), 10 * U(rng), 10 * U(rng)};
+    std::vector<uint32_t> want, seen;
+    for (uint32_t i = 0; i < boxes.size(); ++i)
+      if (boxes[i].contains(p)) want.push_back(i);
+    idx.forEachContaining(p, [&](uint32_t id) { seen.push_back(id); });
+    ASSERT_EQ(want, seen) << "at query " << q;
+  }
 }
 
 TEST(RecordIndex, UpdateShrinksAnItem) {
