@@ -16,12 +16,15 @@
 // (issue 7's target: <= 1/3), whole image and away from emitters.
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
-//                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic]
+//                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
 // --methods: which of the cornell / spot rows to run, e.g. "pt,aric" for large images, where
-// HMDIC's fill at a = 0.1 takes many minutes.)
+// HMDIC's fill at a = 0.1 takes many minutes; --time: the smoke's simulation time in seconds for
+// every render, RenderSettings::time, default 0 (scenes/smoke-corridor: keyframes at 0 / 60 / 120 s,
+// blended between); T != 0 is in the references' file names (..._t120.exr) and in the CSV's last
+// column, time_s.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -265,6 +268,7 @@ int main(int argc, char** argv) {
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
   std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot rows
   double zone_rmax = -1;  // < 0: from the scene size
+  float time = 0;         // the smoke's simulation time (s)
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -277,6 +281,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--rhos")) rhos = argv[i + 1];
     if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
+    if (!std::strcmp(argv[i], "--time")) time = float(std::atof(argv[i + 1]));
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
     std::vector<std::string> v;
@@ -300,7 +305,7 @@ int main(int argc, char** argv) {
          "volume_records,cache_memory_bytes,bytes_per_volume_record,pt_relrmse_equal_time,"
          "pt_relrmse_away_equal_time,aric_over_pt,aric_over_pt_away,equal_time,ref_noise,ref_noise_away,"
          "pt_less_noise_equal_time,pt_away_less_noise_equal_time,aric_over_pt_less_noise,"
-         "aric_over_pt_away_less_noise\n";
+         "aric_over_pt_away_less_noise,time_s\n";
   for (const std::string name : {"cornell", "spot", "haze", "corridor", "corridor2"}) {
     if (std::find(scene_list.begin(), scene_list.end(), name) == scene_list.end()) continue;
     const bool corridor = name == "corridor" || name == "corridor2";
@@ -322,11 +327,14 @@ int main(int argc, char** argv) {
     rs.threads = threads;
     rs.seed = 11;
     rs.spp = ref_spp;
-    // A pt reference at ref_spp with `seed`, read from OUT/<prefix>_<scene>_<size>_<spp>.exr if a
-    // run left one there, else rendered and written there.
+    rs.time = time;
+    char time_tag[32] = "";  // "_t120" (T != 0): references of different times are never mixed
+    if (time != 0) std::snprintf(time_tag, sizeof time_tag, "_t%g", double(time));
+    // A pt reference at ref_spp with `seed`, read from OUT/<prefix>_<scene>_<size>_<spp>[_t<T>].exr
+    // if a run left one there, else rendered and written there.
     auto reference = [&](const std::string& prefix, uint64_t seed) {
-      const std::string path =
-          out + "/" + prefix + "_" + name + "_" + std::to_string(size) + "_" + std::to_string(ref_spp) + ".exr";
+      const std::string path = out + "/" + prefix + "_" + name + "_" + std::to_string(size) + "_" +
+                               std::to_string(ref_spp) + time_tag + ".exr";
       {
         std::ifstream f(path);
         if (f.good()) return readSpectralExr(path);
@@ -338,6 +346,13 @@ int main(int argc, char** argv) {
       return img;
     };
     const Image ref = reference("ref", 99);
+    {
+      const std::vector<float> y = luminanceOf(ref);
+      double sum = 0;
+      for (float v : y) sum += v;
+      std::printf("%-8s smoke time %g s, reference %d spp mean luminance %.4f cd/m2\n", name.c_str(), double(time),
+                  ref_spp, y.empty() ? 0.0 : sum / double(y.size()));
+    }
     double noise = 0, noise_ne = 0;  // one reference's own noise (zone sweeps)
     auto writeCsv = [&](const Row& row) {
       csv << name << ',' << row.method << ',' << row.setting << ',' << row.records << ',' << row.fill << ','
@@ -358,7 +373,7 @@ int main(int argc, char** argv) {
             << lessNoise(row.err_ne, noise_ne) / row.pt_err_ne_less_noise;
       else
         csv << ",,,";
-      csv << std::endl;
+      csv << ',' << time << std::endl;
     };
     auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
                    const std::string& series = "", double knob = 0) {
