@@ -66,6 +66,12 @@ struct EqSource {
   // Sources stored as I = L d^2 / tau(x_R, x_i): tau(x_R, x_i), so that the re-estimate at P,
   // I tau(x_i, P), can be bounded (below); zero = not such a source.
   Spectrum tau_ref{0.0f};
+  // A weak source (freezeWeakTransmittance): its transmittance at P is its value from x_R, tau_x,
+  // times exp(-sigma_t(x_R) (|x_i - P| - |x_i - x_R|)) for the change of the path's length (no
+  // optical-depth march); geometry and visibility are still re-evaluated.
+  bool freeze_tau = false;
+  Spectrum tau_x{1.0f};
+  float d_x = 0;  // |x_i - x_R|
 };
 
 // [choice] docs/method.md: the re-estimate of an indirect source at P multiplies its value at x_R by
@@ -91,56 +97,95 @@ constexpr float kNearFieldSpacing = 1.0f;
 // extrapolated over metres: the haze room's error stopped at 4.5 % whatever chi and rho.
 constexpr float kAxisHarmonicCap = 0.5f;
 
+// [choice] docs/method.md "Frozen transmittance of weak sources": the sources that together make
+// less than this share of the record's fluence at x_R (the weakest first) keep their transmittance
+// from x_R in the re-estimates at P, corrected to first order for the change of the path's length
+// (extinction at x_R). The optical-depth marches of the re-estimates were ~90 % of a
+// volume record's cost in heterogeneous smoke, and most of the ~300-600 sources (sphere samples'
+// surface and volume hits) each carry a fraction of a percent of the fluence.
+constexpr float kFrozenTauShare = 0.05f;
+
 struct SourceSet {
   std::vector<EqSource> src;
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
+  Spectrum sigma_x{0.0f};  // sigma_t at x_R (freezeWeakTransmittance)
+  // Fluence at P of one source (sigma_near = the near-field factor k_near, h its radius, or 0).
+  Spectrum one(const EqSource& e, const Scene& scene, const RayTracer& tracer, const MediaList& media, float time,
+               const Vec3& P, uint64_t* rays, float h, float k_near, bool frozen_tau = true) const {
+    if (h > 0 && e.s.kind == VolumeSourceKind::VolumeIndirect && lengthSquared(e.s.pos - P) < h * h) {
+      Spectrum t(1.0f);  // the ball's attenuation is in k_near; the ratio bound below holds here too
+      if (!e.tau_ref.isBlack())
+        for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, kMaxTauRatio * e.tau_ref[b]);
+      return e.s.I * t * k_near;
+    }
+    const bool freeze = frozen_tau && e.freeze_tau;
+    if (e.s.directional) {
+      const Vec3 far = P + e.s.pos * e.far;
+      if (e.visibility) {
+        ++*rays;
+        if (!tracer.visible(P, far)) return Spectrum(0.0f);
+      }
+      return e.s.I * (freeze ? e.tau_x : tauDet(media, P, far, time));
+    }
+    const Vec3 d = e.s.pos - P;
+    const float r2 = dot(d, d);
+    if (!(r2 > 1e-12f)) return Spectrum(0.0f);
+    const float r = std::sqrt(r2);
+    float g = 1.0f / r2;
+    Spectrum I = e.s.I;
+    if (e.s.light >= 0 && e.normal.x == 0 && e.normal.y == 0 && e.normal.z == 0) {
+      const Light& l = scene.lights[e.s.light];
+      if (l.kind == LightKind::Point || l.kind == LightKind::Spot) I = I * intensityToward(l, d * (-1.0f / r));
+    } else if (e.normal.x != 0 || e.normal.y != 0 || e.normal.z != 0) {
+      const float c = dot(e.normal, d * (-1.0f / r));
+      if (c <= 0) return Spectrum(0.0f);
+      g *= c;
+    }
+    if (e.visibility) {
+      ++*rays;
+      if (!tracer.visible(P, e.target)) return Spectrum(0.0f);
+    }
+    Spectrum t = freeze ? e.tau_x : tauDet(media, P, e.s.pos, time);
+    if (freeze)  // the path's length changed by r - d_x, through the medium at x_R
+      for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, t[b] * std::exp(-sigma_x[b] * (r - e.d_x)));
+    if (!e.tau_ref.isBlack())
+      for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(t[b], kMaxTauRatio * e.tau_ref[b]);
+    return I * t * g;
+  }
   // h > 0: the near-field radius for volume-indirect sources, sigma the extinction at P.
   Spectrum evaluate(const Scene& scene, const RayTracer& tracer, const MediaList& media, float time, const Vec3& P,
                     uint64_t* rays, float h = 0, float sigma = 0) const {
     Spectrum phi = frozen;
     const float sh = sigma * h;
     const float k_near = h > 0 ? (sh > 1e-4f ? 3.0f * -std::expm1(-sh) / (sh * h * h) : 3.0f / (h * h)) : 0.0f;
-    for (const EqSource& e : src) {
-      if (h > 0 && e.s.kind == VolumeSourceKind::VolumeIndirect && lengthSquared(e.s.pos - P) < h * h) {
-        Spectrum t(1.0f);  // the ball's attenuation is in k_near; the ratio bound below holds here too
-        if (!e.tau_ref.isBlack())
-          for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, kMaxTauRatio * e.tau_ref[b]);
-        phi += e.s.I * t * k_near;
-        continue;
-      }
-      if (e.s.directional) {
-        const Vec3 far = P + e.s.pos * e.far;
-        if (e.visibility) {
-          ++*rays;
-          if (!tracer.visible(P, far)) continue;
-        }
-        phi += e.s.I * tauDet(media, P, far, time);
-        continue;
-      }
-      const Vec3 d = e.s.pos - P;
-      const float r2 = dot(d, d);
-      if (!(r2 > 1e-12f)) continue;
-      const float r = std::sqrt(r2);
-      float g = 1.0f / r2;
-      Spectrum I = e.s.I;
-      if (e.s.light >= 0 && e.normal.x == 0 && e.normal.y == 0 && e.normal.z == 0) {
-        const Light& l = scene.lights[e.s.light];
-        if (l.kind == LightKind::Point || l.kind == LightKind::Spot) I = I * intensityToward(l, d * (-1.0f / r));
-      } else if (e.normal.x != 0 || e.normal.y != 0 || e.normal.z != 0) {
-        const float c = dot(e.normal, d * (-1.0f / r));
-        if (c <= 0) continue;
-        g *= c;
-      }
-      if (e.visibility) {
-        ++*rays;
-        if (!tracer.visible(P, e.target)) continue;
-      }
-      Spectrum t = tauDet(media, P, e.s.pos, time);
-      if (!e.tau_ref.isBlack())
-        for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(t[b], kMaxTauRatio * e.tau_ref[b]);
-      phi += I * t * g;
-    }
+    for (const EqSource& e : src) phi += one(e, scene, tracer, media, time, P, rays, h, k_near);
     return phi;
+  }
+  // Marks the weakest sources, together under kFrozenTauShare of the fluence at x, freeze_tau, with
+  // tau_x = their transmittance from x. Only in heterogeneous media (elsewhere tau is analytic).
+  void freezeWeakTransmittance(const Scene& scene, const RayTracer& tracer, const MediaList& media, float time,
+                               const Vec3& x, uint64_t* rays) {
+    bool heterogeneous = false;
+    for (const auto& m : media) heterogeneous |= !m->isHomogeneous();
+    if (!heterogeneous || src.empty()) return;
+    std::vector<std::pair<float, uint32_t>> v(src.size());
+    double total = 0;
+    for (size_t i = 0; i < src.size(); ++i) {
+      const float y = luminanceOf(one(src[i], scene, tracer, media, time, x, rays, 0, 0, false));
+      v[i] = {std::isfinite(y) ? y : kInfinity, uint32_t(i)};
+      total += double(v[i].first);
+    }
+    if (!(total > 0) || !std::isfinite(total)) return;
+    std::sort(v.begin(), v.end());  // weakest first; ties by index: deterministic
+    double acc = 0;
+    for (const auto& [y, i] : v) {
+      acc += double(y);
+      if (acc >= double(kFrozenTauShare) * total) break;
+      EqSource& e = src[i];
+      e.freeze_tau = true;
+      e.tau_x = e.s.directional ? tauDet(media, x, x + e.s.pos * e.far, time) : tauDet(media, x, e.s.pos, time);
+      e.d_x = distance(e.s.pos, x);
+    }
   }
 };
 
@@ -559,6 +604,11 @@ bool VolumeCache::computeRecord(const Vec3& x, uint64_t key, VolumeRecord* out, 
     *out = R;
     return true;
   }
+  {
+    Spectrum ss;
+    coefficients(x, &ss, &set.sigma_x);
+  }
+  set.freezeWeakTransmittance(scene_, tracer_, media, time, x, rays);
   // Axis lengths: nearest surface along the axis, and the sphere samples' hits around it, at most
   // kAxisHarmonicCap x the harmonic mean R = n / sum_i 1/d_i of the sphere samples' surface
   // distances (infinite when none hits; [choice] docs/method.md "Axis lengths"). The harmonic
