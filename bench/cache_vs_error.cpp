@@ -1,6 +1,7 @@
-// Run time against error for pt, ARIC, MDIC, HMDIC (issue 4): on the Cornell box and on a room
-// where a spot lights a wall behind a box (hard shadows + a strong secondary source), each method at
-// 4 quality settings against a converged pt reference. Writes a CSV and a time-vs-error PNG plot.
+// Run time against error for pt, ARIC, MDIC, HMDIC (issue 4): on the Cornell box, on a room
+// where a spot lights a wall behind a box (hard shadows + a strong secondary source) and on an
+// office with 12 ceiling panels and ~45 000 triangles (officeScene), each method at 5 quality
+// settings against a converged pt reference. Writes a CSV and a time-vs-error PNG plot.
 // Also reported: the error away from emitters (pixels > 2 px from any pixel centre that sees one),
 // since a visible light panel dominates the whole-image luminance relRMSE with its edge pixels'
 // camera-sample noise (docs/method.md). Caches render at --cache-spp camera samples per pixel.
@@ -15,16 +16,20 @@
 // wall time (log-log along the pt rows; "extrapolated" outside their range) and the ratio ARIC / pt
 // (issue 7's target: <= 1/3), whole image and away from emitters.
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
-//                  [--scenes cornell,spot,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
+//                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
+//                  [--ward-direct 64,256] [--record-samples N]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
-// --methods: which of the cornell / spot rows to run, e.g. "pt,aric" for large images, where
+// --methods: which of the cornell / spot / office rows to run, e.g. "pt,aric" for large images, where
 // HMDIC's fill at a = 0.1 takes many minutes; --time: the smoke's simulation time in seconds for
 // every render, RenderSettings::time, default 0 (scenes/smoke-corridor: keyframes at 0 / 60 / 120 s,
 // blended between); T != 0 is in the references' file names (..._t120.exr) and in the CSV's last
-// column, time_s.)
+// column, time_s; --ward-direct: extra MDIC / HMDIC rows at a = 0.25 with these light samples per
+// pixel at render (the methods' default: 16); --record-samples: hemisphere samples per record of
+// every cache row, CacheParams::record_samples, default 256. The reference is also written as a PNG
+// preview, OUT/ref_<scene>.png.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -36,8 +41,12 @@
 #include <string>
 #include <vector>
 
+#include <tbb/task_arena.h>
+
 #include "cache/cache_common.h"
+#include "cache/cache_state.h"
 #include "cache/render_methods.h"
+#include "cache/ward_cache.h"
 #include "core/image_compare.h"
 #include "core/film.h"
 #include "core/geometry.h"
@@ -99,6 +108,93 @@ Scene spotScene(int size) {
   s.lights.push_back(l);
   setCamera(s, {3.0f, 1.6f, 3.9f}, {2.9f, 1.0f, 0.0f}, 70, size);
   s.name = "spot-wall";
+  return s;
+}
+
+// Axis-aligned box [lo, hi] with outward faces.
+void addBox(Scene& s, const Vec3& lo, const Vec3& hi, uint32_t m) {
+  const float x0 = lo.x, y0 = lo.y, z0 = lo.z, x1 = hi.x, y1 = hi.y, z1 = hi.z;
+  s.addQuad({x0, y1, z0}, {x0, y1, z1}, {x1, y1, z1}, {x1, y1, z0}, m);  // +y
+  s.addQuad({x0, y0, z0}, {x1, y0, z0}, {x1, y0, z1}, {x0, y0, z1}, m);  // -y
+  s.addQuad({x0, y0, z1}, {x1, y0, z1}, {x1, y1, z1}, {x0, y1, z1}, m);  // +z
+  s.addQuad({x0, y0, z0}, {x0, y1, z0}, {x1, y1, z0}, {x1, y0, z0}, m);  // -z
+  s.addQuad({x0, y0, z0}, {x0, y0, z1}, {x0, y1, z1}, {x0, y1, z0}, m);  // -x
+  s.addQuad({x1, y0, z0}, {x1, y1, z0}, {x1, y1, z1}, {x1, y0, z1}, m);  // +x
+}
+
+// UV sphere of rings x segments quads, triangles wound outward.
+void addSphere(Scene& s, const Vec3& c, float r, int rings, int segments, uint32_t m) {
+  std::vector<Vec3> v;
+  for (int i = 0; i <= rings; ++i)
+    for (int j = 0; j <= segments; ++j) {
+      const float th = kPi * float(i) / float(rings), ph = 2 * kPi * float(j) / float(segments);
+      v.push_back(c + Vec3{r * std::sin(th) * std::cos(ph), r * std::cos(th), r * std::sin(th) * std::sin(ph)});
+    }
+  std::vector<Triangle> t;
+  auto tri = [&](uint32_t a, uint32_t b, uint32_t d) {
+    const Vec3 ng = cross(v[b] - v[a], v[d] - v[a]);
+    if (lengthSquared(ng) == 0) return;  // the poles' degenerate halves
+    if (dot(ng, v[a] + v[b] + v[d] - 3.0f * c) < 0) std::swap(b, d);
+    t.push_back(Triangle{{a, b, d}});
+  };
+  const uint32_t W = uint32_t(segments + 1);
+  for (uint32_t i = 0; i < uint32_t(rings); ++i)
+    for (uint32_t j = 0; j < uint32_t(segments); ++j) {
+      tri(i * W + j, (i + 1) * W + j, (i + 1) * W + j + 1);
+      tri(i * W + j, (i + 1) * W + j + 1, i * W + j + 1);
+    }
+  s.addTriangles(v, t, m, -1, 0);
+}
+
+// Scene "office" (issue 4: many lights, many triangles): an open-plan office 8 x 3 x 6 m lit by 12
+// ceiling panels (0.6 x 0.6 m, 1500 lm each, Lambertian, illuminant A), six desks on legs in two
+// rows, a 5 m bookshelf of 5 shelves full of books along the left wall and six round stools
+// (finely tessellated spheres): ~45 000 triangles, where a ray cast costs more than in the
+// 36-triangle boxes and a per-pixel light sample (MDIC / HMDIC) sees one panel of twelve.
+Scene officeScene(int size) {
+  Scene s;
+  s.materials.push_back(Material{"wall", Spectrum(0.7f)});
+  s.materials.push_back(Material{"floor", Spectrum(0.3f)});
+  s.materials.push_back(Material{"wood", Spectrum(0.5f)});
+  s.materials.push_back(Material{"book", Spectrum(0.4f)});
+  s.materials.push_back(Material{"panel", Spectrum(0.8f)});
+  const float X = 8, Y = 3, Z = 6;
+  addRoom(s, X, Y, Z, 1, 0);
+  const Spectrum a = illuminantA();
+  const float panel = 0.6f, lv = float(1500.0 / (double(kPi) * panel * panel));  // cd/m^2, one-sided
+  for (float px : {1.0f, 3.0f, 5.0f, 7.0f})
+    for (float pz : {1.0f, 3.0f, 5.0f}) {
+      Light l;
+      l.kind = LightKind::Area;
+      l.name = "panel";
+      const float x0 = px - panel / 2, x1 = px + panel / 2, z0 = pz - panel / 2, z1 = pz + panel / 2, y = Y - 0.01f;
+      l.tri_begin = s.addQuad({x0, y, z0}, {x1, y, z0}, {x1, y, z1}, {x0, y, z1}, 4, int32_t(s.lights.size()));
+      l.tri_count = 2;
+      l.area = panel * panel;
+      l.spectrum = a * float(lv / photometric(a));
+      s.lights.push_back(l);
+    }
+  for (float dx : {2.2f, 4.4f, 6.6f})  // desks 1.6 x 0.8 m, top at 0.75 m
+    for (float dz : {1.8f, 4.2f}) {
+      addBox(s, {dx - 0.8f, 0.72f, dz - 0.4f}, {dx + 0.8f, 0.75f, dz + 0.4f}, 2);
+      for (float lx : {dx - 0.75f, dx + 0.7f})
+        for (float lz : {dz - 0.35f, dz + 0.3f}) addBox(s, {lx, 0, lz}, {lx + 0.05f, 0.72f, lz + 0.05f}, 2);
+      addSphere(s, {dx, 0.25f, dz + 0.75f}, 0.25f, 48, 96, 2);
+    }
+  addBox(s, {0.0f, 0.0f, 0.5f}, {0.02f, 2.0f, 5.5f}, 2);  // the shelf's back, then 6 boards
+  for (int k = 0; k <= 5; ++k) addBox(s, {0.02f, 0.4f * float(k), 0.5f}, {0.35f, 0.4f * float(k) + 0.02f, 5.5f}, 2);
+  uint32_t h = 12345;
+  auto next = [&] { return (h = h * 1664525u + 1013904223u) >> 8; };
+  for (int k = 0; k < 5; ++k)
+    for (float z = 0.52f; z < 5.45f;) {  // books 2-5 cm thick, 24-36 cm tall, 20-30 cm deep
+      const float w = 0.02f + 0.03f * float(next() % 1000) / 1000, bh = 0.24f + 0.12f * float(next() % 1000) / 1000,
+                  d = 0.2f + 0.1f * float(next() % 1000) / 1000, y0 = 0.4f * float(k) + 0.02f;
+      if (z + w > 5.48f) break;
+      addBox(s, {0.03f, y0, z}, {0.03f + d, y0 + bh, z + w}, 3);
+      z += w + 0.002f;
+    }
+  setCamera(s, {7.6f, 1.7f, 5.6f}, {2.0f, 0.7f, 1.5f}, 65, size);
+  s.name = "office";
   return s;
 }
 
@@ -266,9 +362,11 @@ double recordsAtError(std::vector<const Row*> pts, double e, bool* bound) {
 int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
-  std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot rows
+  std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot / office rows
+  std::string ward_direct;                      // extra MDIC / HMDIC rows at these light samples per pixel
   double zone_rmax = -1;  // < 0: from the scene size
   float time = 0;         // the smoke's simulation time (s)
+  int record_samples = CacheParams{}.record_samples;
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -282,6 +380,8 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
     if (!std::strcmp(argv[i], "--time")) time = float(std::atof(argv[i + 1]));
+    if (!std::strcmp(argv[i], "--ward-direct")) ward_direct = argv[i + 1];
+    if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
     std::vector<std::string> v;
@@ -306,12 +406,13 @@ int main(int argc, char** argv) {
          "pt_relrmse_away_equal_time,aric_over_pt,aric_over_pt_away,equal_time,ref_noise,ref_noise_away,"
          "pt_less_noise_equal_time,pt_away_less_noise_equal_time,aric_over_pt_less_noise,"
          "aric_over_pt_away_less_noise,time_s\n";
-  for (const std::string name : {"cornell", "spot", "haze", "corridor", "corridor2"}) {
+  for (const std::string name : {"cornell", "spot", "office", "haze", "corridor", "corridor2"}) {
     if (std::find(scene_list.begin(), scene_list.end(), name) == scene_list.end()) continue;
     const bool corridor = name == "corridor" || name == "corridor2";
     const bool zones = name == "haze" || corridor;  // the volume-zone sweep
-    Scene scene = name == "spot"   ? spotScene(size)
-                  : name == "haze" ? hazeScene(size)
+    Scene scene = name == "spot"     ? spotScene(size)
+                  : name == "office" ? officeScene(size)
+                  : name == "haze"   ? hazeScene(size)
                                    : loadScene(std::string(SMOKEVIS_SOURCE_DIR) +
                                                (name == "cornell" ? "/scenes/cornell-box/scene.json"
                                                                   : "/scenes/smoke-corridor/scene.json"));
@@ -353,6 +454,7 @@ int main(int argc, char** argv) {
       std::printf("%-8s smoke time %g s, reference %d spp mean luminance %.4f cd/m2\n", name.c_str(), double(time),
                   ref_spp, y.empty() ? 0.0 : sum / double(y.size()));
     }
+    writePng(ref, out + "/ref_" + name + ".png", std::nanf(""));  // a preview of the view (auto exposure)
     double noise = 0, noise_ne = 0;  // one reference's own noise (zone sweeps)
     auto writeCsv = [&](const Row& row) {
       csv << name << ',' << row.method << ',' << row.setting << ',' << row.records << ',' << row.fill << ','
@@ -470,6 +572,7 @@ int main(int argc, char** argv) {
         for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
           for (double chi : chi_values) {
             CacheParams p;
+            p.record_samples = record_samples;
             p.chi = chi;
             p.rmax = zone_rmax;
             (z == VolumeZone::Adaptive ? p.rho : p.a) = knob;
@@ -523,6 +626,7 @@ int main(int argc, char** argv) {
     for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {
       if (!wanted("aric")) break;
       CacheParams p;
+      p.record_samples = record_samples;
       p.rho = rho;
       run("aric", "rho=" + std::to_string(rho).substr(0, 4), cache_spp, p);
     }
@@ -530,8 +634,50 @@ int main(int argc, char** argv) {
       for (double a : {0.6, 0.4, 0.25, 0.15, 0.1}) {
         if (!wanted(m)) break;
         CacheParams p;
+        p.record_samples = record_samples;
         p.a = a;
         run(m, "a=" + std::to_string(a).substr(0, 4), cache_spp, p);
+      }
+    // --ward-direct: MDIC / HMDIC at a = 0.25 with more light samples per pixel at render than the
+    // methods' 16 (WardSettings::direct_samples; a knob of this bench only): their per-pixel direct
+    // light is their render cost and, with many lights, their noise; ARIC's is in its records.
+    for (const std::string m : {"mdic", "hmdic"})
+      for (const double direct : numbers(ward_direct)) {
+        if (!wanted(m)) break;
+        CacheParams p;
+        p.record_samples = record_samples;
+        p.a = 0.25;
+        WardSettings ws = wardSettingsFor(scene, p, rs.seed, m == "hmdic" ? WardVariant::HMDIC : WardVariant::MDIC);
+        ws.direct_samples = int(direct);
+        WardCache c(scene, ws);
+        tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+        RenderSettings r = rs;
+        r.spp = cache_spp;
+        uint64_t rays = 0;
+        CacheRenderStats rst;
+        const auto t0 = std::chrono::steady_clock::now();
+        c.fillFromCamera(scene, tracer, scene.camera, arena, &rays);
+        c.fillFromRenderSamples(scene, tracer, scene.camera, r, arena, &rays);
+        const double fill = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        const Image img = c.render(scene, tracer, scene.camera, r, arena, &rst);
+        Row row;
+        row.scene = name;
+        row.method = m + "-direct";
+        row.setting = "a=0.25 direct=" + std::to_string(int(direct));
+        row.records = double(c.records().size());
+        row.memory = double(c.memoryBytes());
+        row.fill = fill;
+        row.render = rst.seconds;
+        row.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        row.err = relRmse(img, ref);
+        row.err_ne = luminanceRelRMSE(img, ref, near);
+        rows.push_back(row);
+        writeCsv(row);
+        std::printf("%-8s %-20s %-16s records %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away from "
+                    "emitters %.4f)\n",
+                    name.c_str(), row.method.c_str(), row.setting.c_str(), row.records, row.fill, row.render, row.total,
+                    row.err, row.err_ne);
+        std::fflush(stdout);
       }
     plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
     plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
