@@ -1,15 +1,16 @@
 #pragma once
 // Spatial index over record influence bounds (axis-aligned boxes), for any record kind (ARIC
-// surface zones, Ward spheres, volume zones): an octree in which a box is stored at the level of
-// its own size -- in the nodes it overlaps among those whose children are smaller than the box along
-// some axis, or in the leaves it overlaps when the tree is not that deep: at most 2 per axis, 8 in
-// all -- so a box costs a bounded number of references, whatever the tree's depth around it. (Copied into every leaf it
-// overlapped, as before, a large zone among small ones was stored in each of the fine leaves the
-// small ones made: gigabytes for ~3 000 Ward records in a furnished office.) A point query descends
-// root to leaf, tests the boxes stored along the path (and the overflow list of boxes not inside
-// the world box) and visits those containing the point in increasing id order. Leaves split past
-// `leaf_capacity` references unless no box could move down or one child would get all that could
-// (boxes touching the leaf's faces: splitting would only replicate them).
+// surface zones, Ward spheres, volume zones): an octree in which a box is stored at the level of its
+// own size -- in the nodes it overlaps among those whose children are smaller than the box along
+// some axis, or in the leaves it overlaps where the tree is not that deep: at most 2 per axis, 8
+// in all -- so a box costs a bounded number of references, whatever the tree's depth around it.
+// (Copied into every leaf it overlapped, as before, a large zone among small ones was stored in
+// each of the fine leaves the small ones made: gigabytes for ~3 000 Ward records in a furnished
+// office.) A point query descends root to leaf, tests the boxes stored along the path (and the
+// overflow list of boxes not inside the world box) and visits those containing the point in
+// increasing id order. Leaves split past `leaf_capacity` references unless no box could move down
+// or one child would get all that could (boxes touching the leaf's faces: splitting would only
+// replicate them).
 //
 // Threading: queries are const and may run concurrently; insert() must not overlap queries (the
 // caches insert in a sequential, deterministic phase between parallel phases). Results depend only

@@ -109,7 +109,8 @@ struct SourceSet {
   std::vector<EqSource> src;
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
   Spectrum sigma_x{0.0f};  // sigma_t at x_R (freezeWeakTransmittance)
-  // Fluence at P of one source (sigma_near = the near-field factor k_near, h its radius, or 0).
+  // Fluence at P of one source: h the near-field radius and k_near its ball's factor (h = 0: none,
+  // evaluate() below); frozen_tau = false marches every source (the ranking at x_R).
   Spectrum one(const EqSource& e, const Scene& scene, const RayTracer& tracer, const MediaList& media, float time,
                const Vec3& P, uint64_t* rays, float h, float k_near, bool frozen_tau = true) const {
     if (h > 0 && e.s.kind == VolumeSourceKind::VolumeIndirect && lengthSquared(e.s.pos - P) < h * h) {

@@ -91,6 +91,29 @@ TEST(RecordIndex, LargeBoxesAmongSmallOnesAreNotReplicatedThroughTheirVolume) {
   }
 }
 
+// More boxes at one point than the query's local buffer holds (64), inserted in decreasing id
+// order: all visited, once, in increasing id order; the yes/no query finds the one asked for.
+TEST(RecordIndex, ManyBoxesAtAPointAreVisitedInIdOrderWhateverTheInsertionOrder) {
+  Bounds3 world;
+  world.expand({0, 0, 0});
+  world.expand({1, 1, 1});
+  RecordIndex idx(world, 4);
+  for (int i = 199; i >= 0; --i) {
+    const float r = 0.01f + 0.002f * float(i);
+    Bounds3 b;
+    b.lo = Vec3{0.5f - r, 0.5f - r, 0.5f - r};
+    b.hi = Vec3{0.5f + r, 0.5f + r, 0.5f + r};
+    idx.insert(uint32_t(i), b);
+  }
+  std::vector<uint32_t> seen;
+  idx.forEachContaining({0.5f, 0.5f, 0.5f}, [&](uint32_t id) { seen.push_back(id); });
+  ASSERT_EQ(seen.size(), 200u);
+  for (uint32_t i = 0; i < 200; ++i) EXPECT_EQ(seen[i], i);
+  EXPECT_TRUE(idx.anyContaining({0.5f, 0.5f, 0.5f}, [](uint32_t id) { return id == 150; }));
+  EXPECT_FALSE(idx.anyContaining({0.5f, 0.5f, 0.5f}, [](uint32_t id) { return id > 500; }));
+  EXPECT_FALSE(idx.anyContaining({0.02f, 0.02f, 0.02f}, [](uint32_t) { return true; }));
+}
+
 TEST(RecordIndex, UpdateShrinksAnItem) {
   Bounds3 world;
   world.expand({0, 0, 0});
