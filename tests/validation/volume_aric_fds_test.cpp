@@ -22,12 +22,14 @@
 namespace smokevis {
 namespace {
 using testing::meanLuminance;
-// Measured (16x12, 2 spp, 64 sphere samples per record; pt 16384 spp): 24 volume records, mean
-// ratio 1.10, quadrant relRMSE 0.31, 47 % of the looked-up march points without a record (they
-// count as 0); the mean ratio is mostly record noise: 0.35-2.1 over cache seeds 0-5
-// (docs/method.md "near field"). The pt itself: its image mean scatters by ~13 % at this budget (7 seeds at 32x24 x
+// Measured (16x12, 2 spp, 64 sphere samples per record; pt 16384 spp): ~25 volume records, 47 % of
+// the looked-up march points without a record (they count as 0); one cache's mean ratio is mostly
+// record noise: 0.34-2.08 over cache seeds 0-11 (docs/method.md "near field", "Frozen
+// transmittance"), so the brightness is judged on the mean over kSeeds caches (0.94 for seeds 0-7;
+// 0.84 for 0-11). The pt itself: its image mean scatters by ~13 % at this budget (7 seeds at 32x24 x
 // 4096 spp), and a pool of 44k spp at 32x24 puts ARIC's mean at 0.7-1.0x depending on the seed (the
 // records miss part of the luminaires' glow: docs/method.md). The bounds leave that margin.
+constexpr int kSeeds = 8;
 constexpr double kMaxMiss = 0.6, kMeanTol = 0.45, kQuadrantTol = 0.75;
 
 // Mean luminance of the w/2 x h/2 quadrant q (0 top-left, 1 top-right, 2 bottom-left, 3 bottom-right).
@@ -65,7 +67,14 @@ TEST(VolumeAricFds, CorridorAt60sFiniteCoveredAndAsBrightAsThePathTracer) {
   // Points the render looks up (camera-ray transmittance >= 1e-6) with no record: half of all
   // march points before (the placement resolved a 10 m segment in 15 cm steps).
   const double miss = a.stats["volume_render_misses"].get<double>() / a.stats["volume_render_points"].get<double>();
-  const double ratio = meanLuminance(a.image) / meanLuminance(ref.image);
+  const double ratio0 = meanLuminance(a.image) / meanLuminance(ref.image);
+  double ratio = ratio0;  // the mean over kSeeds caches (seed 0 above, then 1 .. kSeeds - 1)
+  for (int seed = 1; seed < kSeeds; ++seed) {
+    RenderSettings r = rs;
+    r.seed = uint64_t(seed);
+    ratio += meanLuminance(renderWithMethod("aric", sc, tracer, cam, r, p).image) / meanLuminance(ref.image);
+  }
+  ratio /= kSeeds;
   double num = 0, den = 0;
   for (int q = 0; q < 4; ++q) {
     const double qa = quadrantMean(a.image, q), qr = quadrantMean(ref.image, q);
@@ -73,9 +82,10 @@ TEST(VolumeAricFds, CorridorAt60sFiniteCoveredAndAsBrightAsThePathTracer) {
     den += qr * qr;
   }
   const double qerr = std::sqrt(num / den);
-  std::printf("aric: %d surface + %d volume records, %.1f s, misses %.3f; pt %.1f s; mean ratio %.3f, quadrant relRMSE %.3f\n",
+  std::printf("aric: %d surface + %d volume records, %.1f s, misses %.3f; pt %.1f s; mean ratio %.3f (over %d cache "
+              "seeds; seed 0: %.3f), quadrant relRMSE %.3f\n",
               a.stats["records"].get<int>(), a.stats["volume_records"].get<int>(), a.stats["wall_seconds"].get<double>(),
-              miss, ref.stats["wall_seconds"].get<double>(), ratio, qerr);
+              miss, ref.stats["wall_seconds"].get<double>(), ratio, kSeeds, ratio0, qerr);
   EXPECT_LT(miss, kMaxMiss);
   EXPECT_NEAR(ratio, 1.0, kMeanTol);
   EXPECT_LT(qerr, kQuadrantTol);
