@@ -148,8 +148,7 @@ size_t RecordIndex::boxesTestedAt(const Vec3& p) const {
     const Node& nd = nodes_[n];
     m += nd.items.size();
     if (nd.child < 0) return m;
-    const Vec3 c = nd.b.center();
-    n = nd.child + (p.x > c.x ? 1 : 0) + (p.y > c.y ? 2 : 0) + (p.z > c.z ? 4 : 0);
+    n = childAt(nd, p);
   }
 }
 

@@ -89,6 +89,11 @@ class RecordIndex {
     uint32_t capacity = 16;
     std::vector<Ref> items;  // leaf: every box overlapping it; inner node: those larger than a child
   };
+  // The child of inner node nd whose octant holds p (p on a centre plane: the lower one).
+  static int childAt(const Node& nd, const Vec3& p) {
+    const Vec3 c = nd.b.center();
+    return nd.child + (p.x > c.x ? 1 : 0) + (p.y > c.y ? 2 : 0) + (p.z > c.z ? 4 : 0);
+  }
   // Whether box r may go down into node b's children: no larger than a child along any axis (so it
   // overlaps at most two children per axis, at any depth).
   static bool movable(const Bounds3& r, const Bounds3& b) {
@@ -124,8 +129,7 @@ class RecordIndex {
       for (const Ref& r : nd.items)
         if (inside(r.box, p) && !f(r.id)) return;
       if (nd.child < 0) return;
-      const Vec3 c = nd.b.center();
-      n = nd.child + (p.x > c.x ? 1 : 0) + (p.y > c.y ? 2 : 0) + (p.z > c.z ? 4 : 0);
+      n = childAt(nd, p);
     }
   }
   // Bounds3::contains without the short-circuit branches (the leaf scan's hot test; most boxes
