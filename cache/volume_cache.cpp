@@ -110,16 +110,16 @@ struct SourceSet {
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
   Spectrum sigma_x{0.0f};  // sigma_t at x_R (freezeWeakTransmittance)
   // Fluence at P of one source: h the near-field radius and k_near its ball's factor (h = 0: none,
-  // evaluate() below); frozen_tau = false marches every source (the ranking at x_R).
+  // evaluate() below).
   Spectrum one(const EqSource& e, const Scene& scene, const RayTracer& tracer, const MediaList& media, float time,
-               const Vec3& P, uint64_t* rays, float h, float k_near, bool frozen_tau = true) const {
+               const Vec3& P, uint64_t* rays, float h, float k_near) const {
     if (h > 0 && e.s.kind == VolumeSourceKind::VolumeIndirect && lengthSquared(e.s.pos - P) < h * h) {
       Spectrum t(1.0f);  // the ball's attenuation is in k_near; the ratio bound below holds here too
       if (!e.tau_ref.isBlack())
         for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, kMaxTauRatio * e.tau_ref[b]);
       return e.s.I * t * k_near;
     }
-    const bool freeze = frozen_tau && e.freeze_tau;
+    const bool freeze = e.freeze_tau;
     if (e.s.directional) {
       const Vec3 far = P + e.s.pos * e.far;
       if (e.visibility) {
@@ -169,23 +169,28 @@ struct SourceSet {
     bool heterogeneous = false;
     for (const auto& m : media) heterogeneous |= !m->isHomogeneous();
     if (!heterogeneous || src.empty()) return;
+    // Every source's transmittance from x, marched once. At P = x the frozen value is exactly the
+    // marched one (r = d_x), so the ranking evaluates the sources frozen.
+    for (EqSource& e : src) {
+      e.tau_x = e.s.directional ? tauDet(media, x, x + e.s.pos * e.far, time) : tauDet(media, x, e.s.pos, time);
+      e.d_x = distance(e.s.pos, x);
+      e.freeze_tau = true;
+    }
     std::vector<std::pair<float, uint32_t>> v(src.size());
     double total = 0;
     for (size_t i = 0; i < src.size(); ++i) {
-      const float y = luminanceOf(one(src[i], scene, tracer, media, time, x, rays, 0, 0, false));
+      const float y = luminanceOf(one(src[i], scene, tracer, media, time, x, rays, 0, 0));
       v[i] = {std::isfinite(y) ? y : kInfinity, uint32_t(i)};
       total += double(v[i].first);
     }
+    for (EqSource& e : src) e.freeze_tau = false;
     if (!(total > 0) || !std::isfinite(total)) return;
     std::sort(v.begin(), v.end());  // weakest first; ties by index: deterministic
     double acc = 0;
     for (const auto& [y, i] : v) {
       acc += double(y);
       if (acc >= double(kFrozenTauShare) * total) break;
-      EqSource& e = src[i];
-      e.freeze_tau = true;
-      e.tau_x = e.s.directional ? tauDet(media, x, x + e.s.pos * e.far, time) : tauDet(media, x, e.s.pos, time);
-      e.d_x = distance(e.s.pos, x);
+      src[i].freeze_tau = true;
     }
   }
 };
