@@ -12,9 +12,6 @@ namespace smokevis {
 
 namespace {
 constexpr float kIndexScale = 1.5f;  // index boxes cover the relaxed zones of the render's second try
-// [choice] docs/method.md "Axis lengths": an axis starts at most this fraction of the record's
-// harmonic-mean hit distance R long (Ward's valid radius a R with a = 0.5), as volume records do.
-constexpr float kAxisHarmonicCap = 0.5f;
 
 Bounds3 worldFor(const Scene& scene, float rmax) {
   Bounds3 b = scene.bounds();

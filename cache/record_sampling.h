@@ -66,6 +66,14 @@ bool hemisphereSource(const HemisphereSample& h, float cells, EquivalentSource* 
 // lies open. Infinity when no sample hits a surface.
 float harmonicMeanDistance(const HemisphereGather& g, bool hits_only = false);
 
+// [choice] docs/method.md "Axis lengths": an adaptive axis (surface and volume ARIC records) starts
+// at most this fraction of the record's harmonic-mean surface distance R long (Ward's valid radius
+// a R with a = 0.5). Without it the axes ran to the walls (up to r_max = 0.32 x the scene extent)
+// and the second-order model was extrapolated over metres: the haze room's error stopped at 4.5 %
+// whatever chi and rho, and the surface equivalent sources' re-estimate drifted low as P neared the
+// surfaces around the record, sampled sparsely from x_R.
+constexpr float kAxisHarmonicCap = 0.5f;
+
 // Adds the direct-light equivalent sources at (p, n) to `eq` and returns E_direct at p (visible
 // ones). *var_lux gets the variance of the mean's photometric value (0 for exact sources).
 Spectrum gatherDirect(const PathTracer& pt, const Scene& scene, const Vec3& p, const Vec3& n, int samples,

@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "cache/record_sampling.h"  // kAxisHarmonicCap
 #include "core/sampler.h"
 
 namespace smokevis {
@@ -91,11 +92,6 @@ constexpr float kMaxTauRatio = 4.0f;
 // emission linear over the ball.
 constexpr float kNearFieldSpacing = 1.0f;
 
-// [choice] docs/method.md "Axis lengths": an adaptive axis starts at most this fraction of the
-// record's harmonic-mean surface distance R long (Ward's valid radius a R with a = 0.5). Without it
-// the axes ran to the walls (up to r_max = 0.32 x the scene extent) and the second-order model was
-// extrapolated over metres: the haze room's error stopped at 4.5 % whatever chi and rho.
-constexpr float kAxisHarmonicCap = 0.5f;
 
 // [choice] docs/method.md "Frozen transmittance of weak sources": the sources that together make
 // less than this share of the record's fluence at x_R (the weakest first) keep their transmittance
