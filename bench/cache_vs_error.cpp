@@ -477,6 +477,20 @@ int main(int argc, char** argv) {
         csv << ",,,";
       csv << ',' << time << std::endl;
     };
+    // A measured row: its errors against the reference, kept, written (corridor rows: after the
+    // equal-time readout) and printed.
+    auto keep = [&](Row row, const Image& img) {
+      row.err = relRmse(img, ref);
+      row.err_ne = luminanceRelRMSE(img, ref, near);
+      rows.push_back(row);
+      if (!corridor) writeCsv(row);
+      std::printf(
+          "%-8s %-20s %-16s records %6.0f volume %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away "
+          "from emitters %.4f) memory %.2f MB\n",
+          name.c_str(), row.method.c_str(), row.setting.c_str(), row.records, row.volume_records, row.fill, row.render,
+          row.total, row.err, row.err_ne, row.memory / 1e6);
+      std::fflush(stdout);
+    };
     auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
                    const std::string& series = "", double knob = 0) {
       RenderSettings r = rs;
@@ -495,16 +509,7 @@ int main(int argc, char** argv) {
       row.fill = res.stats.value("fill_seconds", 0.0);
       row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
       row.total = res.stats.value("wall_seconds", 0.0);
-      row.err = relRmse(res.image, ref);
-      row.err_ne = luminanceRelRMSE(res.image, ref, near);
-      rows.push_back(row);
-      if (!corridor) writeCsv(row);  // corridor rows: after the equal-time readout
-      std::printf(
-          "%-8s %-20s %-16s records %6.0f volume %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away "
-          "from emitters %.4f) memory %.2f MB\n",
-          name.c_str(), row.method.c_str(), setting.c_str(), row.records, row.volume_records, row.fill, row.render,
-          row.total, row.err, row.err_ne, row.memory / 1e6);
-      std::fflush(stdout);
+      keep(row, res.image);
     };
     // Corridor scenes: pt rows whose times bracket the ARIC rows' (a 64-spp pt row measures pt's
     // time per sample), then each ARIC row's pt relRMSE at equal wall time and the ratio ARIC / pt.
@@ -669,15 +674,7 @@ int main(int argc, char** argv) {
         row.fill = fill;
         row.render = rst.seconds;
         row.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        row.err = relRmse(img, ref);
-        row.err_ne = luminanceRelRMSE(img, ref, near);
-        rows.push_back(row);
-        writeCsv(row);
-        std::printf("%-8s %-20s %-16s records %6.0f fill %7.2f s render %7.2f s total %7.2f s relRMSE %.4f (away from "
-                    "emitters %.4f)\n",
-                    name.c_str(), row.method.c_str(), row.setting.c_str(), row.records, row.fill, row.render, row.total,
-                    row.err, row.err_ne);
-        std::fflush(stdout);
+        keep(row, img);
       }
     plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
     plot(rows, name, out + "/cache_vs_error_" + name + "_away_from_emitters.png", true);
