@@ -1,12 +1,13 @@
 // Cost of one ARIC / Ward cache lookup against one ray cast (issue 4: "lookups must be cheap next
-// to a ray cast"), on the Cornell box: fill the caches from the camera, then time, single-threaded,
-// (a) closest-hit ray casts of the camera's pixel-centre rays, (b) ARIC lookups, (c) ARIC
-// coverage tests (what the fill asks of every candidate), (d) MDIC and HMDIC lookups (indirect
-// only) at those rays' hit points. Prints ns of thread CPU time per operation (median of the
-// repeats), how many index
-// candidates and contributing records an ARIC lookup sees, and a hash of the bits of every looked
-// up value (equal hashes = bit-identical lookups, for checking an optimisation).
+// to a ray cast"), on the Cornell box (--scene spot / office: bench/bench_scenes.h): fill the
+// caches from the camera, then time, single-threaded, (a) closest-hit ray casts of the camera's
+// pixel-centre rays, (b) ARIC lookups, (c) ARIC coverage tests (what the fill asks of every
+// candidate), (d) MDIC and HMDIC lookups (indirect only) at those rays' hit points. Prints ns of
+// thread CPU time per operation (median of the repeats), how many index candidates and
+// contributing records an ARIC lookup sees, and a hash of the bits of every looked up value (equal
+// hashes = bit-identical lookups, for checking an optimisation).
 //   cache_lookup_cost [--size N] [--repeats R] [--only ray|aric|covered|mdic|hmdic]
+//                     [--scene cornell|spot|office]
 #include <algorithm>
 #include <ctime>
 #include <cstdio>
@@ -14,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_scenes.h"
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/scene_loader.h"
@@ -41,14 +43,17 @@ void hashSpectrum(uint64_t* h, bool ok, const Spectrum& e) {
 
 int main(int argc, char** argv) {
   int size = 64, repeats = 5;
-  std::string only;
+  std::string only, scene_name = "cornell";
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--repeats")) repeats = std::max(1, std::atoi(argv[i + 1]));
     if (!std::strcmp(argv[i], "--only")) only = argv[i + 1];
+    if (!std::strcmp(argv[i], "--scene")) scene_name = argv[i + 1];
   }
   auto want = [&](const char* what) { return only.empty() || only == what; };
-  Scene scene = loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/cornell-box/scene.json");
+  Scene scene = scene_name == "office" ? bench::officeScene(size)
+                : scene_name == "spot"   ? bench::spotScene(size)
+                                         : loadScene(std::string(SMOKEVIS_SOURCE_DIR) + "/scenes/cornell-box/scene.json");
   scene.camera.width = scene.camera.height = size;
   RayTracer tracer(scene);
   auto state = makeCacheState();
