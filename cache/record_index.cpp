@@ -42,8 +42,9 @@ void RecordIndex::insertAt(int n, const Ref& r) {
 }
 
 void RecordIndex::split(int n) {
-  // Splitting must reduce something: if no box is small enough to move down, or some child would
-  // receive every box that is (boxes touching the node's faces), keep the leaf and let it grow.
+  // Splitting must move something down: if no box is small enough, keep the leaf and let it grow.
+  // (Boxes that all overlap one child still go down: that child is half the size, and they stop
+  // where they are larger than half a node, so the chain is as deep as their size makes it.)
   const Bounds3 b = nodes_[n].b;
   const Vec3 c = b.center();
   Bounds3 cb[8];
@@ -53,13 +54,7 @@ void RecordIndex::split(int n) {
   }
   size_t moving = 0;
   for (const Ref& r : nodes_[n].items) moving += movable(r.box, b) ? 1 : 0;
-  bool useful = moving > 0;
-  for (int i = 0; i < 8 && useful; ++i) {
-    size_t cnt = 0;
-    for (const Ref& r : nodes_[n].items) cnt += movable(r.box, b) && overlaps(cb[i], r.box) ? 1 : 0;
-    useful = cnt < moving;
-  }
-  if (!useful) {
+  if (moving == 0) {
     nodes_[n].capacity *= 2;
     return;
   }

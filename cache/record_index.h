@@ -9,8 +9,8 @@
 // office.) A point query descends root to leaf, tests the boxes stored along the path (and the
 // overflow list of boxes not inside the world box) and visits those containing the point in
 // increasing id order. Leaves split past `leaf_capacity` references unless no box could move down
-// or one child would get all that could (boxes touching the leaf's faces: splitting would only
-// replicate them).
+// (boxes that all overlap one child go down too: the caches pad the world box by the largest zone,
+// so the scene sits in a corner of each first-level octant).
 //
 // Threading: queries are const and may run concurrently; insert() must not overlap queries (the
 // caches insert in a sequential, deterministic phase between parallel phases). Results depend only

@@ -56,6 +56,44 @@ TEST(RecordIndex, PointQueriesMatchBruteForce) {
   EXPECT_EQ(idx.overlapping(q), want);
 }
 
+// The caches pad the world box by the largest zone on every side, so the scene, and every record,
+// sits in the corner of each first-level octant next to the world's centre. The leaves there must
+// still split (the first index kept one leaf of ~108 boxes per octant on the office bench scene,
+// since all its boxes went to one child). Queries stay exact.
+TEST(RecordIndex, BoxesGatheredInACornerOfTheWorldStillSplit) {
+  Bounds3 world;
+  world.expand({-20, -20, -20});
+  world.expand({20, 20, 20});
+  RecordIndex idx(world, 8);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> U(0, 1);
+  std::vector<Bounds3> boxes;
+  for (int i = 0; i < 800; ++i) {  // a 4 x 2 x 3 m "room" just above the centre: one octant's corner
+    const Vec3 c{U(rng) * 4, U(rng) * 2, U(rng) * 3};
+    const float r = 0.05f + 0.3f * U(rng);
+    Bounds3 b;
+    b.lo = c - Vec3{r, r * 0.1f, r};
+    b.hi = c + Vec3{r, r * 0.1f, r};
+    boxes.push_back(b);
+    idx.insert(uint32_t(i), b);
+  }
+  double tested = 0, containing = 0;
+  const int nq = 2000;
+  for (int q = 0; q < nq; ++q) {
+    const Vec3 p{U(rng) * 4, U(rng) * 2, U(rng) * 3};
+    std::vector<uint32_t> want, got;
+    for (uint32_t i = 0; i < boxes.size(); ++i)
+      if (boxes[i].contains(p)) want.push_back(i);
+    idx.forEachContaining(p, [&](uint32_t id) { got.push_back(id); });
+    EXPECT_EQ(want, got);
+    tested += double(idx.boxesTestedAt(p));
+    containing += double(want.size());
+  }
+  // Unsplit, a query would test all 800. Split, about the boxes of the point's own neighbourhood.
+  EXPECT_LT(tested / nq, 60.0) << "boxes tested per query (" << containing / nq << " contain the point)";
+  EXPECT_LE(idx.references(), 8 * boxes.size());
+}
+
 // Large zones among many small ones (Ward spheres by open floor next to records on a bookshelf's
 // books): the small ones make fine leaves; a large box must not be copied into every fine leaf it
 // overlaps (that cost gigabytes for ~3 000 MDIC records in a furnished office). Queries stay exact.
