@@ -25,4 +25,20 @@ double temporalIrradianceError(const AricRecord& predicted, const AricRecord& di
   return temporalRelativeError(photometric(predicted.E), photometric(direct.E));
 }
 
+bool temporalCarry(const AricRecord& r_start, const AricRecord& value_at_t, double tolerance, AricRecord* out) {
+  if (!(temporalIrradianceError(r_start, value_at_t) <= tolerance)) return false;
+  const Spectrum s = temporalScale(r_start.E, value_at_t.E);
+  AricRecord r = r_start;
+  r.E = value_at_t.E;
+  r.E_stderr_lux = value_at_t.E_stderr_lux;
+  for (int k = 0; k < kAricAxes; ++k) {
+    r.G1[k] = r.G1[k] * s;
+    r.G2[k] = r.G2[k] * s;
+    r.Grot1[k] = r.Grot1[k] * s;
+    r.Grot2[k] = r.Grot2[k] * s;
+  }
+  *out = r;
+  return true;
+}
+
 }  // namespace smokevis

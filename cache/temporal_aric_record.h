@@ -21,4 +21,9 @@ struct TemporalTraits<AricRecord> {
 // are black): the photometric lifetime test of a surface record.
 double temporalIrradianceError(const AricRecord& predicted, const AricRecord& direct);
 
+// R_start carried to another instant of its lifetime (as the volume temporalCarry): when the
+// irradiance of `value_at_t` (a value-only evaluation at t) is within `tolerance` of R_start's,
+// *out = R_start with E(t), every gradient scaled per band by E(t) / E(T_s), the zone shape kept.
+bool temporalCarry(const AricRecord& r_start, const AricRecord& value_at_t, double tolerance, AricRecord* out);
+
 }  // namespace smokevis

@@ -16,6 +16,12 @@ double temporalRelativeError(double yp, double yd) {
   return std::fabs(yp - yd) / std::max(std::fabs(yd), 1e-30);
 }
 
+Spectrum temporalScale(const Spectrum& a, const Spectrum& b) {
+  Spectrum r;
+  for (int i = 0; i < kSpectrumBands; ++i) r[i] = a[i] > 0 ? b[i] / a[i] : 1.0f;
+  return r;
+}
+
 VolumeRecord TemporalTraits<VolumeRecord>::combine(const VolumeRecord& a, double ca_d, const VolumeRecord& b,
                                                    double cb_d, const VolumeRecord& c, double cc_d) {
   const float ca = float(ca_d), cb = float(cb_d), cc = float(cc_d);
@@ -32,6 +38,20 @@ VolumeRecord TemporalTraits<VolumeRecord>::combine(const VolumeRecord& a, double
 
 double temporalFluenceError(const VolumeRecord& predicted, const VolumeRecord& direct) {
   return temporalRelativeError(photometric(predicted.phi), photometric(direct.phi));
+}
+
+bool temporalCarry(const VolumeRecord& r_start, const VolumeRecord& value_at_t, double tolerance, VolumeRecord* out) {
+  if (!(temporalFluenceError(r_start, value_at_t) <= tolerance)) return false;
+  const Spectrum s = temporalScale(r_start.phi, value_at_t.phi);
+  VolumeRecord r = r_start;
+  r.phi = value_at_t.phi;
+  r.phi_stderr_rel = value_at_t.phi_stderr_rel;
+  for (int k = 0; k < kVolumeAxes; ++k) {
+    r.G1[k] = r.G1[k] * s;
+    r.G2[k] = r.G2[k] * s;
+  }
+  *out = r;
+  return true;
 }
 
 }  // namespace smokevis

@@ -67,5 +67,32 @@ TEST(TemporalAricRecord, PhotometricErrorIsRelativeToTheDirectValue) {
   EXPECT_GT(temporalIrradianceError(record(1, 1, 0), record(0, 1, 0)), 1e6);
 }
 
+// A carried primary record (docs/method.md "Carried primary records"): where the irradiance at t is
+// within the tolerance of R_start's, R_start's zone with the value at t and the gradients scaled by
+// the same factor; where it moved more, no record (the caller evaluates it in full).
+TEST(TemporalAricRecord, CarriedRecordKeepsTheZoneAndScalesTheGradients) {
+  const AricRecord start = record(2, 1, 1);
+  AricRecord value_only = record(2.1f, 0.3f, 0);  // what a value-only evaluation gives: E, no zone
+  value_only.E_stderr_lux = 0.25f;
+  AricRecord c;
+  ASSERT_TRUE(temporalCarry(start, value_only, 0.05, &c));
+  EXPECT_EQ(c.E[3], 2.1f);
+  EXPECT_EQ(c.E_stderr_lux, 0.25f);
+  for (int k = 0; k < kAricAxes; ++k) {
+    EXPECT_EQ(c.len[k], start.len[k]);
+    EXPECT_NEAR(c.G1[k][5], 1.05f * float(k), 1e-5f);
+    EXPECT_NEAR(c.G2[k][5], -1.05f, 1e-5f);
+    EXPECT_NEAR(c.Grot1[k][5], 2.1f, 1e-5f);
+    EXPECT_NEAR(c.Grot2[k][5], 1.05f, 1e-5f);
+  }
+  EXPECT_EQ(c.p.x, start.p.x);
+  EXPECT_EQ(c.n.z, start.n.z);
+  AricRecord untouched = record(9, 9, 9);
+  EXPECT_FALSE(temporalCarry(start, record(2.3f, 1, 0), 0.05, &untouched)) << "13 % change, 5 % tolerance";
+  EXPECT_EQ(untouched.E[0], 9.0f);
+  EXPECT_TRUE(temporalCarry(record(0, 1, 1), record(0, 1, 0), 0.05, &c)) << "black stays black";
+  EXPECT_TRUE(c.isFinite());
+}
+
 }  // namespace
 }  // namespace smokevis
