@@ -99,24 +99,26 @@ Sequence spatioTemporal(const Scene& s, const RayTracer& rt, const std::vector<S
   }
   q.seconds = now() - t0;
   q.cpu_seconds = cpuNow() - c0;
-  uint64_t surf = 0, vol = 0, evals = 0, vevals = 0, cut_v = 0, cut_p = 0, discarded = 0;
+  uint64_t surf = 0, vol = 0, evals = 0, vevals = 0, carried = 0, cut_v = 0, cut_p = 0, discarded = 0;
   for (const auto& x : b) {
     q.records += x.value("records_created", 0);
     surf += x.value("surface_records_created", 0);
     vol += x.value("volume_records_created", 0);
     evals += x.value("evaluations", 0);
     vevals += x.value("value_evaluations", 0);
+    carried += x.value("carried_primaries", 0);
     cut_v += x.value("lifetime_steps_cut_visibility", 0);
     cut_p += x.value("lifetime_steps_cut_photometry", 0);
     discarded += x.value("volume_records_discarded", 0);
   }
   std::printf("  (spatio-temporal, lifetimes %s: %llu surface + %llu volume records, %.2f full + %.2f value-only "
-              "evaluations per record, "
+              "evaluations and %.2f carried primaries per record, "
               "lifetime steps cut per record: %.2f by visibility, %.2f by photometry; %llu volume evaluations of the "
               "fills discarded)\n",
               grow ? "grown" : "shortened", (unsigned long long)surf, (unsigned long long)vol,
               double(evals) / double(std::max<uint64_t>(1, surf + vol)),
-              double(vevals) / double(std::max<uint64_t>(1, surf + vol)), double(cut_v) / double(std::max<uint64_t>(1, surf + vol)),
+              double(vevals) / double(std::max<uint64_t>(1, surf + vol)),
+              double(carried) / double(std::max<uint64_t>(1, surf + vol)), double(cut_v) / double(std::max<uint64_t>(1, surf + vol)),
               double(cut_p) / double(std::max<uint64_t>(1, surf + vol)), (unsigned long long)discarded);
   return q;
 }

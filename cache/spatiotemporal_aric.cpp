@@ -42,17 +42,33 @@ bool inFrustum(const Camera& c, const Vec3& p, float margin) {
 // memo returns what the evaluation would. e(t, value_only): value_only = the photometric checks'
 // evaluation (the record's value without zone and gradients, cache/temporal_record.h checkValue);
 // a node at an instant first met as a check is evaluated again in full.
+// Carried primaries ([choice] docs/method.md "Carried primary records"; carry > 0): a full
+// evaluation at t other than R_start's first evaluates the value only and, where it is within
+// `carry` of R_start's, returns R_start carried to t (temporalCarry: that value, R_start's zone,
+// its gradients scaled); only where the value moved more is the record evaluated in full. Once a
+// carry failed at |t - T_s| = d, instants farther from R_start than d are evaluated in full without
+// trying (the lighting of smoke that keeps moving one way drifts further; spares the value-only
+// evaluation a carry costs when it fails). R_start is the first full evaluation (or the seed /
+// reference given).
 template <class P, class Eval>
 class MemoEval {
  public:
-  MemoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations)
-      : e_(std::move(e)), n_(evaluations), nv_(value_evaluations) {}
+  MemoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations, double carry = 0, uint64_t* carried = nullptr)
+      : e_(std::move(e)), n_(evaluations), nv_(value_evaluations), nc_(carried), carry_(carry) {}
   P operator()(double t) { return get(t, false); }
   P value(double t) { return get(t, true); }
   // An evaluation at t made elsewhere (the fill's R_start): counted, returned as eval(t) would be.
   void seed(double t, P p) {
     ++*n_;
+    reference(t, p);
     memo_.push_back({t, true, std::move(p)});
+  }
+  // R_start of a record that exists (its extension): what carried primaries start from, not counted.
+  void reference(double t, const P& p) {
+    if (has_ref_) return;
+    has_ref_ = true;
+    t_ref_ = t;
+    ref_ = p;
   }
 
  private:
@@ -61,30 +77,57 @@ class MemoEval {
     bool full;
     P r;
   };
-  P get(double t, bool value_only) {
+  Entry* find(double t) {
     Entry* hit = nullptr;
     for (auto& m : memo_)
       if (m.t == t) hit = &m;
-    if (hit && (hit->full || value_only)) return hit->r;
+    return hit;
+  }
+  void store(Entry e) {
+    if (Entry* hit = find(e.t))
+      *hit = std::move(e);  // a value-only entry, now a full one
+    else
+      memo_.push_back(std::move(e));
+  }
+  P get(double t, bool value_only) {
+    if (const Entry* hit = find(t); hit && (hit->full || value_only)) return hit->r;
+    if (!value_only && carry_ > 0 && has_ref_ && t != t_ref_ && !(std::fabs(t - t_ref_) > dt_fail_)) {
+      P c;
+      if (temporalCarry(ref_, get(t, true), carry_, &c)) {
+        if (nc_) ++*nc_;
+        store({t, true, c});
+        return c;
+      }
+      dt_fail_ = std::fabs(t - t_ref_);
+    }
     ++*(value_only ? nv_ : n_);
     Entry e{t, !value_only, e_(t, value_only)};
-    if (hit)
-      *hit = e;  // a value-only entry, now evaluated in full
-    else
-      memo_.push_back(e);
+    if (!value_only) reference(t, e.r);
+    store(e);
     return e.r;
   }
   Eval e_;
-  uint64_t *n_, *nv_;
+  uint64_t *n_, *nv_, *nc_;
+  double carry_;
+  bool has_ref_ = false;
+  double t_ref_ = 0;
+  double dt_fail_ = std::numeric_limits<double>::infinity();  // nearest instant to R_start a carry failed at
+  P ref_{};
   std::vector<Entry> memo_;
 };
 template <class P, class Eval>
-MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations) {
-  return MemoEval<P, Eval>(std::move(e), evaluations, value_evaluations);
+MemoEval<P, Eval> memoEval(Eval e, uint64_t* evaluations, uint64_t* value_evaluations, double carry = 0,
+                           uint64_t* carried = nullptr) {
+  return MemoEval<P, Eval>(std::move(e), evaluations, value_evaluations, carry, carried);
 }
 
 constexpr int kMaxBuildPasses = 4;  // fill passes per instant (build(): until nothing is created)
 constexpr float kFrustumMargin = 0.25f;  // "potentially" visible: a quarter image beyond the border
+// Carried primaries: a primary record whose value at x_R is within this fraction of rho of R_start's
+// is R_start carried (MemoEval above). [choice] docs/method.md: 1 (the temporal model's own
+// tolerance); on the smoke corridor's walk 0.5 carried too few nodes to pay for the value-only
+// evaluations, 2 raised the error.
+constexpr double kCarryFraction = 1.0;
 constexpr uint64_t kSurfaceStream = 0x5354415249430000ull, kVolumeStream = 0x5354564f4c000000ull;
 }  // namespace
 
@@ -96,6 +139,7 @@ SpatioTemporalAric::SpatioTemporalAric(const Scene& scene, const RayTracer& trac
   vp_ = volumeParamsFor(params, rs);
   has_media_ = !scene.media.empty();
   axis_ = sceneAxis(scene);
+  carry_ = lp_.rho * kCarryFraction;
 }
 
 TimeAxis SpatioTemporalAric::sceneAxis(const Scene& scene) {
@@ -199,14 +243,14 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
   const auto& old = axis_.times();
   const auto& cur = now.times();
   if (cur.size() < old.size() || !std::equal(old.begin(), old.end(), cur.begin())) return false;
-  uint64_t extended = 0, closed = 0, evaluations = 0, value_evaluations = 0, rejected = 0;
+  uint64_t extended = 0, closed = 0, evaluations = 0, value_evaluations = 0, rejected = 0, carried = 0;
   for (size_t k = old.size(); k < cur.size(); ++k) {
     axis_.append(cur[k]);
     // Each open record is extended independently (its evaluations depend on its id and position
     // only): parallel, deterministic.
     auto extendAll = [&](auto& records, auto eval, auto visible, auto error) {
       std::vector<int> gained(records.size(), 0);
-      std::vector<uint64_t> evals(records.size(), 0), vevals(records.size(), 0);
+      std::vector<uint64_t> evals(records.size(), 0), vevals(records.size(), 0), carried_n(records.size(), 0);
       std::vector<uint8_t> was_open(records.size(), 0), bad(records.size(), 0);
       arena.execute([&] {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, records.size()), [&](const tbb::blocked_range<size_t>& rg) {
@@ -216,9 +260,11 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
             was_open[i] = 1;
             TemporalRecordCost cost;
             auto trial = r;
+            auto memo = memoEval<std::decay_t<decltype(r.r_s)>>([&](double t, bool v) { return eval(i, t, v); }, &evals[i],
+                                                                &vevals[i], carry_, &carried_n[i]);
+            memo.reference(r.t_s, r.r_s);
             gained[i] = extendTemporalRecord(
-                axis_, trial, lp_, memoEval<std::decay_t<decltype(r.r_s)>>([&](double t, bool v) { return eval(i, t, v); }, &evals[i],
-                                                        &vevals[i]),
+                axis_, trial, lp_, std::move(memo),
                 [&](const auto& rs, double t) { return visible(rs, t); },
                 [&](const auto& a, const auto& b) { return error(a, b); }, &cost);
             if (gained[i] > 0 && !(trial.r_m.isFinite() && trial.r_e.isFinite())) {
@@ -233,6 +279,7 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
       for (size_t i = 0; i < records.size(); ++i) {
         evaluations += evals[i];
         value_evaluations += vevals[i];
+        carried += carried_n[i];
         if (bad[i]) ++rejected, ++closed;
         else if (gained[i] > 0) ++extended;
         else if (was_open[i] && !records[i].open) ++closed;
@@ -261,6 +308,7 @@ bool SpatioTemporalAric::sync(const Scene& scene, tbb::task_arena& arena, nlohma
     (*stats)["records_closed"] = stats->value("records_closed", 0) + closed;
     (*stats)["extension_evaluations"] = stats->value("extension_evaluations", 0) + evaluations;
     (*stats)["extension_value_evaluations"] = stats->value("extension_value_evaluations", 0) + value_evaluations;
+    (*stats)["extension_carried_primaries"] = stats->value("extension_carried_primaries", 0) + carried;
     (*stats)["nonfinite_rejected"] = stats->value("nonfinite_rejected", 0) + rejected;
   }
   return true;
@@ -270,7 +318,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   const auto t0 = std::chrono::steady_clock::now();
   const double t = in.time;
   const int n_s = axis_.segmentOf(t);
-  uint64_t rays = 0, evaluations = 0, value_evaluations = 0, rejected = 0, short_vis = 0, short_photo = 0;
+  uint64_t rays = 0, evaluations = 0, value_evaluations = 0, carried = 0, rejected = 0, short_vis = 0, short_photo = 0;
   uint64_t reused_s = 0, reused_v = 0, total_s = 0, total_v = 0, fill_nonfinite = 0, discarded_v = 0;
   // The fills place records with the zones of the values THEY computed; the records created there
   // have their own (R_s, other streams), a little different, so a second fill over them can find a
@@ -280,12 +328,13 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
   // each other one handed to `keep(j, record)`; returns how many were kept.
   auto collect = [&](auto& made, const std::vector<TemporalRecordCost>& cost, const std::vector<uint64_t>& batch_rays,
                      const std::vector<uint64_t>& batch_evals, const std::vector<uint64_t>& batch_vevals,
-                     auto&& keep) {
+                     const std::vector<uint64_t>& batch_carried, auto&& keep) {
     uint64_t kept = 0;
     for (size_t j = 0; j < made.size(); ++j) {
       rays += batch_rays[j];
       evaluations += batch_evals[j];
       value_evaluations += batch_vevals[j];
+      carried += batch_carried[j];
       short_vis += cost[j].shortened_visibility;
       short_photo += cost[j].shortened_photometry;
       auto& r = made[j];
@@ -315,7 +364,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
     const size_t new_s = placed.size() - held_s;
     std::vector<TemporalRecord<AricRecord>> made_s(new_s);
     std::vector<TemporalRecordCost> cost_s(new_s);
-    std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0), vevals_s(new_s, 0);
+    std::vector<uint64_t> rays_s(new_s, 0), evals_s(new_s, 0), vevals_s(new_s, 0), carried_s(new_s, 0);
     const uint64_t first_s = next_key_;
     next_key_ += new_s;
     std::vector<float> floor_s(new_s, 0);
@@ -332,13 +381,13 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
               axis_, n_s, t, lp_,
               memoEval<AricRecord>(
                   [&](double tt, bool v) { return evalSurface(P.p, P.n, floor, key, tt, &rays_s[j], v); },
-                  &evals_s[j], &vevals_s[j]),
+                  &evals_s[j], &vevals_s[j], carry_, &carried_s[j]),
               [&](const AricRecord& r, double tt) { return surfaceVisible(r, tt); },
               [&](const AricRecord& a, const AricRecord& b) { return temporalIrradianceError(a, b); }, &cost_s[j]);
         }
       });
     });
-    const uint64_t created_s = collect(made_s, cost_s, rays_s, evals_s, vevals_s, [&](size_t j, TemporalRecord<AricRecord>&& r) {
+    const uint64_t created_s = collect(made_s, cost_s, rays_s, evals_s, vevals_s, carried_s, [&](size_t j, TemporalRecord<AricRecord>&& r) {
       // Extensions re-evaluate the record with the same streams and floor.
       r.id = uint32_t(surf_.size());
       surf_meta_.push_back({hashCombine(kSurfaceStream, first_s + j), floor_s[j]});
@@ -373,7 +422,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
       discarded_v += vst.computed - new_v - vst.rejected_nonfinite;  // evaluated, then covered in the round
       std::vector<TemporalRecord<VolumeRecord>> made_v(new_v);
       std::vector<TemporalRecordCost> cost_v(new_v);
-      std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0), vevals_v(new_v, 0);
+      std::vector<uint64_t> rays_v(new_v, 0), evals_v(new_v, 0), vevals_v(new_v, 0), carried_v(new_v, 0);
       std::vector<uint64_t> keys_v(new_v, 0);
       next_key_ += new_v;  // (volume keys come from the fill now; kept so surface keys do not move)
       arena.execute([&] {
@@ -385,7 +434,8 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
             const uint64_t key = hashCombine(salt, vfill->recordKey(held_v + j));
             keys_v[j] = key;
             auto eval = memoEval<VolumeRecord>(
-                [&](double tt, bool v) { return evalVolume(x, key, tt, &rays_v[j], v); }, &evals_v[j], &vevals_v[j]);
+                [&](double tt, bool v) { return evalVolume(x, key, tt, &rays_v[j], v); }, &evals_v[j], &vevals_v[j],
+                carry_, &carried_v[j]);
             eval.seed(t_start, std::move(r_start));
             made_v[j] = createTemporalRecord<VolumeRecord>(
                 axis_, n_s, t, lp_, std::move(eval),
@@ -394,7 +444,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           }
         });
       });
-      created_v = collect(made_v, cost_v, rays_v, evals_v, vevals_v, [&](size_t j, TemporalRecord<VolumeRecord>&& r) {
+      created_v = collect(made_v, cost_v, rays_v, evals_v, vevals_v, carried_v, [&](size_t j, TemporalRecord<VolumeRecord>&& r) {
         r.id = uint32_t(vol_.size());
         vol_key_.push_back(keys_v[j]);
         vol_.push_back(std::move(r));
@@ -413,6 +463,7 @@ nlohmann::json SpatioTemporalAric::build(const StudyInstant& in, tbb::task_arena
           {"volume_records_held", reused_v},
           {"evaluations", evaluations},
           {"value_evaluations", value_evaluations},
+          {"carried_primaries", carried},
           {"volume_records_discarded", discarded_v},
           {"lifetime_steps_cut_visibility", short_vis},
           {"lifetime_steps_cut_photometry", short_photo},

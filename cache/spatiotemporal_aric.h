@@ -95,6 +95,7 @@ class SpatioTemporalAric {
   CacheParams params_;
   RenderSettings rs_;
   LifetimeParams lp_;
+  double carry_ = 0;  // carried primaries' tolerance (spatiotemporal_aric.cpp MemoEval)
   AricSettings as_;
   VolumeCacheParams vp_;
   bool has_media_ = false;

@@ -218,6 +218,36 @@ TEST(SpatioTemporalAric, ARecordSeenDuringTheStepLivesThroughIt) {
   EXPECT_GE(two_steps, int(turn.size()) / 4);
 }
 
+// Carried primary records (docs/method.md): where the lighting at a record does not change over its
+// life, its R_mid and R_end are R_start carried (a value-only evaluation each), not evaluated in full.
+// Smoke alike at every keyframe: one full evaluation per record, and the frames are those of the
+// static instant. Smoke thickening 0.15 -> 0.6 m^-1: the nodes whose lighting moves are evaluated.
+TEST(SpatioTemporalAric, RecordsWhoseLightingHoldsCostOneFullEvaluation) {
+  auto totals = [](const StudyRun& r, const char* key) {
+    long n = 0;
+    for (const auto& b : r.build) n += b[key].get<long>();
+    return n;
+  };
+  const Scene still = testing::smokeRoomKeyframed(8, kTimes, {0.3f, 0.3f, 0.3f, 0.3f});
+  const RayTracer still_tracer(still);
+  auto state = makeCacheState();
+  const StudyRun a = runStudy(still, still_tracer, staticInstants(still, {0, 5, 15, 25}), state.get());
+  const long created = totals(a, "records_created");
+  ASSERT_GT(created, 0);
+  EXPECT_EQ(totals(a, "evaluations"), created);
+  EXPECT_GE(totals(a, "carried_primaries"), 2 * created);
+  EXPECT_LT(relRmseLuminance(a.frames[2].image, a.frames[0].image), 1e-4) << "the smoke and the records do not change";
+
+  const Scene thick = testing::smokeRoomKeyframed(8, kTimes, kSigma);
+  const RayTracer thick_tracer(thick);
+  auto state2 = makeCacheState();
+  const StudyRun b = runStudy(thick, thick_tracer, staticInstants(thick, {0, 5, 15, 25}), state2.get());
+  const long created2 = totals(b, "records_created");
+  std::printf("thickening smoke: %ld records, %ld full evaluations, %ld carried primaries\n", created2,
+              totals(b, "evaluations"), totals(b, "carried_primaries"));
+  EXPECT_GT(totals(b, "evaluations"), 2 * created2);
+}
+
 // The daemon's case: a cache built over keyframes 0-20, then keyframe 30 appended to the scene's
 // smoke. The open records are extended, the new instant creates far fewer records than a fresh
 // build, and its frame at t = 25 is as accurate (against the converged path tracer) as the one of
