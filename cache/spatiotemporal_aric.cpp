@@ -45,11 +45,8 @@ bool inFrustum(const Camera& c, const Vec3& p, float margin) {
 // Carried primaries ([choice] docs/method.md "Carried primary records"; carry > 0): a full
 // evaluation at t other than R_start's first evaluates the value only and, where it is within
 // `carry` of R_start's, returns R_start carried to t (temporalCarry: that value, R_start's zone,
-// its gradients scaled); only where the value moved more is the record evaluated in full. Once a
-// carry failed at |t - T_s| = d, instants farther from R_start than d are evaluated in full without
-// trying (the lighting of smoke that keeps moving one way drifts further; spares the value-only
-// evaluation a carry costs when it fails). R_start is the first full evaluation (or the seed /
-// reference given).
+// its gradients scaled); only where the value moved more is the record evaluated in full. R_start
+// is the first full evaluation (or the seed / reference given).
 template <class P, class Eval>
 class MemoEval {
  public:
@@ -91,14 +88,13 @@ class MemoEval {
   }
   P get(double t, bool value_only) {
     if (const Entry* hit = find(t); hit && (hit->full || value_only)) return hit->r;
-    if (!value_only && carry_ > 0 && has_ref_ && t != t_ref_ && !(std::fabs(t - t_ref_) > dt_fail_)) {
+    if (!value_only && carry_ > 0 && has_ref_ && t != t_ref_) {
       P c;
       if (temporalCarry(ref_, get(t, true), carry_, &c)) {
         if (nc_) ++*nc_;
         store({t, true, c});
         return c;
       }
-      dt_fail_ = std::fabs(t - t_ref_);
     }
     ++*(value_only ? nv_ : n_);
     Entry e{t, !value_only, e_(t, value_only)};
@@ -111,7 +107,6 @@ class MemoEval {
   double carry_;
   bool has_ref_ = false;
   double t_ref_ = 0;
-  double dt_fail_ = std::numeric_limits<double>::infinity();  // nearest instant to R_start a carry failed at
   P ref_{};
   std::vector<Entry> memo_;
 };
