@@ -50,11 +50,12 @@ std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& c
   return near;
 }
 
-Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s, int spp) {
+Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler& sampler, int x, int y, int s,
+                    int spp) {
   sampler.startPixelSample(x, y, uint32_t(s));
   const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();
   if (spp == 1) sampler.setDimension(2);
-  return camera.generateRay(float(x) + u.x, float(y) + u.y);
+  return camera.generateRay(basis, float(x) + u.x, float(y) + u.y);
 }
 
 std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp) {
@@ -79,9 +80,10 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
   const auto t0 = std::chrono::steady_clock::now();
   const int spp = std::max(1, settings.spp);
   TileCounters total;
+  const Camera::RayBasis basis = camera.rayBasis();
   Image img = renderTileLoop(camera, settings, arena, progress, &total,
                              [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
-                               const Ray ray = cameraSampleRay(camera, sampler, x, y, s, spp);
+                               const Ray ray = cameraSampleRay(camera, basis, sampler, x, y, s, spp);
                                ++tc.rays;
                                const PrimaryHit h = tracePrimary(tracer, ray);
                                if (!h.valid) return false;

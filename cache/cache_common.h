@@ -47,7 +47,9 @@ std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& c
 // The camera ray of render sample `s` of pixel (x, y) at `spp` samples per pixel, exactly as
 // renderFromIrradiance() generates it (spp = 1: the pixel centre; else a jittered position from the
 // pixel's sampler stream). Leaves `sampler` at the dimension the shading code continues from.
-Ray cameraSampleRay(const Camera& camera, Sampler& sampler, int x, int y, int s, int spp);
+// `basis` = camera.rayBasis(), computed once per pass (the same rays as without it).
+Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler& sampler, int x, int y, int s,
+                    int spp);
 // The render's samples as fill candidates (pixel * spp + s): for each sample index s, the
 // coarse-to-fine pixel batches of coarseToFineBatches(). Filling at these, after the pixel-centre
 // passes, leaves no point the render shades uncovered (records from pixel centres alone left 2%
@@ -86,13 +88,14 @@ auto pixelCentreCandidates(const RayTracer& tracer, const Camera& camera, FloorF
 // stream key (2 << 40) + key.
 template <class FloorFn>
 auto renderSampleCandidates(const RayTracer& tracer, const Camera& camera, const RenderSettings& rs, FloorFn floor) {
-  return [&tracer, &camera, &rs, floor](uint64_t key) {
+  return [&tracer, &camera, &rs, floor, basis = camera.rayBasis()](uint64_t key) {
     FillCandidate c;
     c.rays = 1;
     const int W = camera.width, spp = std::max(1, rs.spp);
     const uint32_t pix = uint32_t(key / uint64_t(spp));
     Sampler sampler(rs.seed);
-    const Ray ray = cameraSampleRay(camera, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
+    const Ray ray =
+        cameraSampleRay(camera, basis, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
     const PrimaryHit h = tracePrimary(tracer, ray);
     if (!h.valid) return c;
     c.p = h.hit.p;
