@@ -30,13 +30,42 @@ inline void boundary(float d1, float d2, float phi, float* rpp, float* tau) {
   *tau = d1 * s1 / den;
 }
 
-// locateInZone with |RP| = sqrt(x^2 + y^2) already known.
+// Sector of the point (x, y) != 0 by comparisons (no atan2): k = floor(theta / beta) for theta =
+// atan2(y, x) in [0, 2 pi), beta = pi/4 -- the octant from the signs, then which side of the
+// diagonal. (A point on an axis goes to the sector that starts there, except theta = pi with y = +0,
+// which goes to sector 3 at phi = beta instead of sector 4 at phi = 0: the same boundary point.)
+inline int sectorOfPoint(float x, float y) {
+  if (y >= 0) return x > 0 ? (y < x ? 0 : 1) : (y > -x ? 2 : 3);
+  return x < 0 ? (y > x ? 4 : 5) : (y < -x ? 6 : 7);
+}
+
+// cos(k beta), sin(k beta) for k = 0..8 (axis k's direction in the (u, v) frame).
+constexpr float kAxisCos[kAricAxes + 1] = {1, 0.70710678f, 0, -0.70710678f, -1, -0.70710678f, 0, 0.70710678f, 1};
+constexpr float kAxisSin[kAricAxes + 1] = {0, 0.70710678f, 1, 0.70710678f, 0, -0.70710678f, -1, -0.70710678f, 0};
+
+// locateInZone with |RP| = sqrt(x^2 + y^2) already known. boundary() with the sines taken from the
+// point itself: |RP| sin(phi) = a_k1 x P and |RP| sin(beta - phi) = P x a_k2 (2D cross products,
+// clamped >= 0 against rounding), so |RP'| = |RP| d1 d2 sin(beta) / (d2 |RP| sin(beta - phi) +
+// d1 |RP| sin(phi)) and tau = d1 |RP| sin(phi) / (same): no atan2, sin per lookup.
 inline ZoneLocation locate(const float len[kAricAxes], float x, float y, float rp) {
   ZoneLocation z;
   z.rp = rp;
-  sectorOf(std::atan2(y, x), &z.k1, &z.phi);
-  z.k2 = (z.k1 + 1) % kAricAxes;
-  boundary(len[z.k1], len[z.k2], z.phi, &z.rpp, &z.tau);
+  if (!(rp > 0)) {  // x_R itself: sector 0 at phi = 0, as atan2(0, 0) = 0 gives
+    z.k1 = 0;
+    z.k2 = 1;
+    z.rpp = len[0];
+    z.tau = 0;
+    return z;
+  }
+  const int k = sectorOfPoint(x, y);
+  z.k1 = k;
+  z.k2 = (k + 1) % kAricAxes;
+  const float S1 = std::max(kAxisCos[k] * y - kAxisSin[k] * x, 0.0f);
+  const float S2 = std::max(kAxisSin[k + 1] * x - kAxisCos[k + 1] * y, 0.0f);
+  const float d1 = len[z.k1], d2 = len[z.k2];
+  const float den = d2 * S2 + d1 * S1;
+  z.rpp = rp * d1 * d2 * 0.70710678f / den;  // sin(beta) = sqrt(2) / 2
+  z.tau = d1 * S1 / den;
   return z;
 }
 }  // namespace

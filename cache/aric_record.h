@@ -34,7 +34,6 @@ constexpr float kAricBeta = kPi / 4.0f;  // angle between consecutive axes
 // Where a tangent-plane point falls in the pseudo-elliptic zone.
 struct ZoneLocation {
   int k1 = 0, k2 = 1;   // sector's axes (k2 = (k1 + 1) mod 8)
-  float phi = 0;        // azimuth from axis k1, in [0, beta)
   float tau = 0;        // |P1 P'| / |P1 P2|
   float rp = 0;         // |RP| (tangent-plane distance)
   float rpp = 0;        // |RP'|
