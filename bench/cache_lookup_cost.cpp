@@ -2,11 +2,12 @@
 // to a ray cast"), on the Cornell box (--scene spot / office: bench/bench_scenes.h): fill the
 // caches from the camera, then time, single-threaded, (a) closest-hit ray casts of the camera's
 // pixel-centre rays, (b) ARIC lookups, (c) ARIC coverage tests (what the fill asks of every
-// candidate), (d) MDIC and HMDIC lookups (indirect only) at those rays' hit points. Prints ns of
+// candidate), (d) MDIC and HMDIC lookups (indirect only) at those rays' hit points, (e) the ARIC
+// render pass at 16 camera samples per pixel (ns per camera sample). Prints ns of
 // thread CPU time per operation (median of the repeats), how many index candidates and
 // contributing records an ARIC lookup sees, and a hash of the bits of every looked up value (equal
 // hashes = bit-identical lookups, for checking an optimisation).
-//   cache_lookup_cost [--size N] [--repeats R] [--only ray|aric|covered|mdic|hmdic]
+//   cache_lookup_cost [--size N] [--repeats R] [--only ray|aric|covered|mdic|hmdic|render]
 //                     [--scene cornell|spot|office]
 #include <algorithm>
 #include <ctime>
@@ -15,7 +16,10 @@
 #include <string>
 #include <vector>
 
+#include <tbb/task_arena.h>
+
 #include "bench/bench_scenes.h"
+#include "cache/aric_cache.h"
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/scene_loader.h"
@@ -61,7 +65,7 @@ int main(int argc, char** argv) {
   rs.spp = 1;
   CacheParams p;
   for (const char* m : {"aric", "mdic", "hmdic"}) {
-    if (!only.empty() && only != "ray" && !(only == m || (only == "covered" && std::string(m) == "aric"))) continue;
+    if (!only.empty() && only != "ray" && !(only == m || ((only == "covered" || only == "render") && std::string(m) == "aric"))) continue;
     const MethodResult r = renderWithMethod(m, scene, tracer, scene.camera, rs, p, state.get());
     std::printf("%s: %d records, fill %.2f s\n", m, r.stats["records"].get<int>(), r.stats["fill_seconds"].get<double>());
   }
@@ -158,6 +162,30 @@ int main(int argc, char** argv) {
     std::printf("%-5s lookup (indirect)  %8.0f ns  (%.2f ray casts, %zu records; + direct light per pixel at render; hash %016llx)\n",
                 std::string(m) == "mdic" ? "MDIC" : "HMDIC", ns, ns / ray_ns, c->records().size(),
                 (unsigned long long)hash);
+  }
+  // (e) The ARIC render pass itself, single-threaded at 16 camera samples per pixel (the
+  // cache_vs_error setting): camera ray + lookup + shading + film, per camera sample, and the image's
+  // hash.
+  if (state->aric && want("render")) {
+    const AricCache& c = *state->aric;
+    RenderSettings r16;
+    r16.spp = 16;
+    r16.threads = 1;
+    tbb::task_arena one(1);
+    Image img;
+    const double samples = double(size) * size * r16.spp;
+    std::vector<double> t;
+    for (int r = 0; r < repeats; ++r) {
+      CacheRenderStats st;
+      const double t0 = cpuNs();
+      img = c.render(scene, tracer, scene.camera, r16, one, &st, {});
+      t.push_back((cpuNs() - t0) / samples);
+    }
+    std::sort(t.begin(), t.end());
+    uint64_t hash = 0xcbf29ce484222325ull;
+    for (const Spectrum& px : img.pixels) hashSpectrum(&hash, true, px);
+    std::printf("ARIC render, 16 spp     %8.0f ns per camera sample  (%.2f ray casts; image hash %016llx)\n",
+                t[t.size() / 2], t[t.size() / 2] / ray_ns, (unsigned long long)hash);
   }
   return sink == 12345.678 ? 1 : 0;
 }

@@ -18,7 +18,7 @@
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
-//                  [--ward-direct 64,256] [--record-samples N]
+//                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
@@ -27,7 +27,8 @@
 // every render, RenderSettings::time, default 0 (scenes/smoke-corridor: keyframes at 0 / 60 / 120 s,
 // blended between); T != 0 is in the references' file names (..._t120.exr) and in the CSV's last
 // column, time_s; --ward-direct: extra MDIC / HMDIC rows at a = 0.25 with these light samples per
-// pixel at render (the methods' default: 16); --record-samples: hemisphere samples per record of
+// pixel at render (the methods' default: 16); --ward-a: the a values of the MDIC / HMDIC rows
+// (default 0.6,0.4,0.25,0.15,0.1); --record-samples: hemisphere samples per record of
 // every cache row, CacheParams::record_samples, default 256. The reference is also written as a PNG
 // preview, OUT/ref_<scene>.png.)
 #include <algorithm>
@@ -203,6 +204,7 @@ int main(int argc, char** argv) {
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
   std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot / office rows
   std::string ward_direct;                      // extra MDIC / HMDIC rows at these light samples per pixel
+  std::string ward_as = "0.6,0.4,0.25,0.15,0.1";  // Ward's accuracy a of the MDIC / HMDIC rows
   double zone_rmax = -1;  // < 0: from the scene size
   float time = 0;         // the smoke's simulation time (s)
   int record_samples = CacheParams{}.record_samples;
@@ -220,6 +222,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
     if (!std::strcmp(argv[i], "--time")) time = float(std::atof(argv[i + 1]));
     if (!std::strcmp(argv[i], "--ward-direct")) ward_direct = argv[i + 1];
+    if (!std::strcmp(argv[i], "--ward-a")) ward_as = argv[i + 1];
     if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
@@ -475,7 +478,7 @@ int main(int argc, char** argv) {
       run("aric", "rho=" + std::to_string(rho).substr(0, 4), cache_spp, p);
     }
     for (const std::string m : {"mdic", "hmdic"})
-      for (double a : {0.6, 0.4, 0.25, 0.15, 0.1}) {
+      for (double a : numbers(ward_as)) {
         if (!wanted(m)) break;
         CacheParams p;
         p.record_samples = record_samples;
