@@ -19,6 +19,7 @@
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
 //                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N]
+//                  [--render-repeats N]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
@@ -29,8 +30,9 @@
 // column, time_s; --ward-direct: extra MDIC / HMDIC rows at a = 0.25 with these light samples per
 // pixel at render (the methods' default: 16); --ward-a: the a values of the MDIC / HMDIC rows
 // (default 0.6,0.4,0.25,0.15,0.1); --record-samples: hemisphere samples per record of
-// every cache row, CacheParams::record_samples, default 256. The reference is also written as a PNG
-// preview, OUT/ref_<scene>.png.)
+// every cache row, CacheParams::record_samples, default 256; --render-repeats: each cache row
+// renders N times from its records and reports the median render time (renders of ~0.1 s are too
+// short to time once). The reference is also written as a PNG preview, OUT/ref_<scene>.png.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -45,6 +47,7 @@
 #include <tbb/task_arena.h>
 
 #include "bench/bench_scenes.h"
+#include "bench/bench_stats.h"
 #include "cache/cache_common.h"
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
@@ -208,6 +211,7 @@ int main(int argc, char** argv) {
   double zone_rmax = -1;  // < 0: from the scene size
   float time = 0;         // the smoke's simulation time (s)
   int record_samples = CacheParams{}.record_samples;
+  int render_repeats = 1;  // cache rows: median render time of this many renders from the same records
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -223,6 +227,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--time")) time = float(std::atof(argv[i + 1]));
     if (!std::strcmp(argv[i], "--ward-direct")) ward_direct = argv[i + 1];
     if (!std::strcmp(argv[i], "--ward-a")) ward_as = argv[i + 1];
+    if (!std::strcmp(argv[i], "--render-repeats")) render_repeats = std::max(1, std::atoi(argv[i + 1]));
     if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
@@ -337,7 +342,15 @@ int main(int argc, char** argv) {
                    const std::string& series = "", double knob = 0) {
       RenderSettings r = rs;
       r.spp = spp;
-      const MethodResult res = renderWithMethod(m, scene, tracer, scene.camera, r, p);
+      // --render-repeats: the cache rows render again from the records they hold (the repeats'
+      // fills find every candidate covered) and report the median render time.
+      auto state = makeCacheState();
+      const MethodResult res = renderWithMethod(m, scene, tracer, scene.camera, r, p, state.get());
+      const double first_render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
+      std::vector<double> renders{first_render};
+      for (int k = 1; m != "pt" && k < render_repeats; ++k)
+        renders.push_back(
+            renderWithMethod(m, scene, tracer, scene.camera, r, p, state.get()).stats.value("render_seconds", 0.0));
       Row row;
       row.scene = name;
       row.method = series.empty() ? m : series;
@@ -349,8 +362,8 @@ int main(int argc, char** argv) {
       row.chi = p.chi;
       row.knob = knob;
       row.fill = res.stats.value("fill_seconds", 0.0);
-      row.render = res.stats.value("render_seconds", res.stats.value("wall_seconds", 0.0));
-      row.total = res.stats.value("wall_seconds", 0.0);
+      row.render = median(renders);
+      row.total = res.stats.value("wall_seconds", 0.0) - first_render + row.render;
       keep(row, res.image);
     };
     // Corridor scenes: pt rows whose times bracket the ARIC rows' (a 64-spp pt row measures pt's
@@ -507,6 +520,12 @@ int main(int argc, char** argv) {
         c.fillFromRenderSamples(scene, tracer, scene.camera, r, arena, &rays);
         const double fill = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         const Image img = c.render(scene, tracer, scene.camera, r, arena, &rst);
+        std::vector<double> renders{rst.seconds};
+        for (int k = 1; k < render_repeats; ++k) {
+          CacheRenderStats again;
+          c.render(scene, tracer, scene.camera, r, arena, &again);
+          renders.push_back(again.seconds);
+        }
         Row row;
         row.scene = name;
         row.method = m + "-direct";
@@ -514,8 +533,8 @@ int main(int argc, char** argv) {
         row.records = double(c.records().size());
         row.memory = double(c.memoryBytes());
         row.fill = fill;
-        row.render = rst.seconds;
-        row.total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        row.render = median(renders);
+        row.total = fill + row.render;
         keep(row, img);
       }
     plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);

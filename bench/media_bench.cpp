@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_stats.h"
 #include "core/geometry.h"
 #include "core/image_compare.h"
 #include "core/integrator.h"
@@ -42,10 +43,7 @@ Image render(const Scene& s, const RayTracer& rt, int spp, uint64_t seed, int th
   return img;
 }
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using bench::median;
 
 // Sparse smoke: Gaussian puffs sigma(x) = peak exp(-|x - c|^2 / (2 s^2)) (cut at 2.5 s) in 5 cm voxels,
 // everywhere else clear air; the medium's region is the box of the puffs, most of the corridor.

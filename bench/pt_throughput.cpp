@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/bench_stats.h"
 #include "core/geometry.h"
 #include "core/image_compare.h"
 #include "core/integrator.h"
@@ -38,10 +39,7 @@ double cpuNow() {
   clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
   return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using bench::median;
 
 // Raw Embree replay of recorded rays: rays/s.
 double replayRaw(const RayTracer& rt, const std::vector<RayTracer::RecordedRay>& rays, int threads, uint64_t* hits,
