@@ -34,9 +34,6 @@ class RecordIndex {
 
   // Adds item `id` (ids may be sparse, need not be dense; at most one item per id) with bounds b.
   void insert(uint32_t id, const Bounds3& b);
-  // Whether insert(id, b) would put the item in the octree (b inside the world box), not on the
-  // overflow list.
-  bool inWorld(const Bounds3& b) const { return !nodes_.empty() && containsBox(nodes_[0].b, b); }
   // Replaces the bounds of an item (e.g. a radius shrunk by neighbour clamping): removal + insert.
   void update(uint32_t id, const Bounds3& old_bounds, const Bounds3& new_bounds);
 
@@ -145,6 +142,9 @@ class RecordIndex {
     return in.lo.x >= outer.lo.x && in.lo.y >= outer.lo.y && in.lo.z >= outer.lo.z && in.hi.x <= outer.hi.x &&
            in.hi.y <= outer.hi.y && in.hi.z <= outer.hi.z;
   }
+  // Whether insert(id, b) puts the item in the octree (b inside the world box), not on the
+  // overflow list.
+  bool inWorld(const Bounds3& b) const { return !nodes_.empty() && containsBox(nodes_[0].b, b); }
   void insertAt(int n, const Ref& r);
   void split(int n);
   void removeAt(int n, uint32_t id, const Bounds3& b);
