@@ -250,7 +250,7 @@ FillStats AricCache::fillFromRenderSamples(const Scene& scene, const RayTracer& 
   auto floor = [&](float dist) {
     return std::min(std::max(s_.rmin, s_.pixel_floor * pixelFootprint(camera, dist)), s_.rmax);
   };
-  return aricFill(*this, scene, pt, renderSampleBatches(camera.width, camera.height, std::max(1, rs.spp)),
+  return aricFill(*this, scene, pt, renderSampleBatches(tracer, camera, rs, arena),
                   renderSampleCandidates(tracer, camera, rs, floor), arena, st, progress);
 }
 

@@ -53,17 +53,19 @@ std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& c
 Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler& sampler, int x, int y, int s,
                     int spp) {
   sampler.startPixelSample(x, y, uint32_t(s));
-  const Vec2 u = spp == 1 ? Vec2{0.5f, 0.5f} : sampler.get2D();
-  if (spp == 1) sampler.setDimension(2);
+  const bool centre = spp == 1 && s == 0;  // an edge pixel's further samples are jittered
+  const Vec2 u = centre ? Vec2{0.5f, 0.5f} : sampler.get2D();
+  if (centre) sampler.setDimension(2);
   return camera.generateRay(basis, float(x) + u.x, float(y) + u.y);
 }
 
-std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp) {
+std::vector<std::vector<uint64_t>> renderSampleBatches(const RayTracer& tracer, const Camera& camera,
+                                                       const RenderSettings& rs, tbb::task_arena& arena) {
   // Sample index outermost: candidates of one batch are distinct pixels of one coarse-to-fine
   // sub-batch (>= 2 pixels apart), so a batch rarely computes two records for the same spot.
   std::vector<std::vector<uint64_t>> out;
-  spp = std::max(1, spp);
-  const auto pixels = coarseToFineBatches(width, height);
+  const int W = camera.width, H = camera.height, spp = std::max(1, rs.spp), edge_spp = edgeSamplesPerPixel(rs);
+  const auto pixels = coarseToFineBatches(W, H);
   for (int s = 0; s < spp; ++s)
     for (const auto& b : pixels) {
       std::vector<uint64_t> c;
@@ -71,7 +73,48 @@ std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, in
       for (uint32_t pix : b) c.push_back(uint64_t(pix) * uint64_t(spp) + uint64_t(s));
       out.push_back(std::move(c));
     }
+  if (edge_spp <= spp) return out;
+  // Which of the first samples see an emitter: the flags renderFromIrradiance's first pass sets.
+  std::vector<uint8_t> seen(size_t(W) * size_t(H), 0);
+  const Camera::RayBasis basis = camera.rayBasis();
+  arena.execute([&] {
+    tbb::parallel_for(0, H, [&](int y) {
+      Sampler sampler(rs.seed);
+      for (int x = 0; x < W; ++x) {
+        uint8_t f = 0;
+        for (int s = 0; s < spp; ++s) {
+          const PrimaryHit h = tracePrimary(tracer, cameraSampleRay(camera, basis, sampler, x, y, s, spp));
+          f |= h.valid && h.hit.light >= 0 ? 1 : 2;
+        }
+        seen[size_t(y) * W + x] = f;
+      }
+    });
+  });
+  bool any = false;
+  const std::vector<uint8_t> edge = edgePixels(W, H, seen, &any);
+  if (!any) return out;
+  const uint64_t base = uint64_t(W) * uint64_t(H) * uint64_t(spp);
+  for (int s = spp; s < edge_spp; ++s)
+    for (const auto& b : pixels) {
+      std::vector<uint64_t> c;
+      for (uint32_t pix : b)
+        if (edge[pix]) c.push_back(base + uint64_t(pix) * uint64_t(edge_spp) + uint64_t(s));
+      if (!c.empty()) out.push_back(std::move(c));
+    }
   return out;
+}
+
+void renderSampleOf(uint64_t key, const Camera& camera, const RenderSettings& rs, uint32_t* pixel, int* s) {
+  const uint64_t spp = uint64_t(std::max(1, rs.spp));
+  const uint64_t base = uint64_t(camera.width) * uint64_t(camera.height) * spp;
+  if (key < base) {
+    *pixel = uint32_t(key / spp);
+    *s = int(key % spp);
+    return;
+  }
+  const uint64_t e = uint64_t(edgeSamplesPerPixel(rs));
+  *pixel = uint32_t((key - base) / e);
+  *s = int((key - base) % e);
 }
 
 Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
@@ -88,6 +131,7 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
                                const PrimaryHit h = tracePrimary(tracer, ray);
                                if (!h.valid) return false;
                                Spectrum L(0.0f);
+                               tc.emitter = h.hit.light >= 0;
                                if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
                                Spectrum e;
                                if (!E(h, sampler, &tc.rays, &e)) {
@@ -101,6 +145,8 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
   st->rays += total.rays;
   st->misses += total.misses;
   st->nonfinite += total.rejected;
+  st->edge_pixels += total.edge_pixels;
+  st->edge_samples += total.edge_samples;
   st->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return img;
 }

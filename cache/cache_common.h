@@ -45,8 +45,8 @@ std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& c
 // Irradiance at a shading point for the pixel loop: returns false if the cache cannot answer
 // (the loop then counts a miss and uses `fallback`).
 // The camera ray of render sample `s` of pixel (x, y) at `spp` samples per pixel, exactly as
-// renderFromIrradiance() generates it (spp = 1: the pixel centre; else a jittered position from the
-// pixel's sampler stream). Leaves `sampler` at the dimension the shading code continues from.
+// renderFromIrradiance() generates it (spp = 1: the pixel centre for s = 0; else, and for an edge
+// pixel's further samples s >= spp, a jittered position from the pixel's sampler stream). Leaves `sampler` at the dimension the shading code continues from.
 // `basis` = camera.rayBasis(), computed once per pass (the same rays as without it).
 Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler& sampler, int x, int y, int s,
                     int spp);
@@ -55,7 +55,15 @@ Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler
 // passes, leaves no point the render shades uncovered (records from pixel centres alone left 2%
 // (ARIC) to 19% (MDIC) of the jittered samples of the Cornell box without a record, which then
 // fell back to relaxed zones or to zero: a 3-7% low bias; docs/method.md).
-std::vector<std::vector<uint64_t>> renderSampleBatches(int width, int height, int spp);
+// The edge samples of the render (core/tile_renderer.h renderTileLoop: edgeSamplesPerPixel(rs)
+// samples in all at the pixels edgePixels() picks from the samples' emitter hits) follow, as keys
+// width * height * spp + pixel * edge_spp + s for s in [spp, edge_spp), edge pixels only; finding
+// them traces the render's first camera rays (in `arena`). Without edge samples, exactly the keys
+// pixel * spp + s.
+std::vector<std::vector<uint64_t>> renderSampleBatches(const RayTracer& tracer, const Camera& camera,
+                                                       const RenderSettings& rs, tbb::task_arena& arena);
+// Pixel and sample index of a renderSampleBatches() key.
+void renderSampleOf(uint64_t key, const Camera& camera, const RenderSettings& rs, uint32_t* pixel, int* s);
 
 // A fill candidate: a surface point, the smallest record size there, the record's sample stream
 // key and the rays cast to find it (1 for a camera ray, 0 for a given point).
@@ -84,7 +92,7 @@ auto pixelCentreCandidates(const RayTracer& tracer, const Camera& camera, FloorF
     return c;
   };
 }
-// The render's own samples (renderSampleBatches keys pixel * spp + s; the rays of cameraSampleRay),
+// The render's own samples (renderSampleBatches keys; the rays of cameraSampleRay),
 // stream key (2 << 40) + key.
 template <class FloorFn>
 auto renderSampleCandidates(const RayTracer& tracer, const Camera& camera, const RenderSettings& rs, FloorFn floor) {
@@ -92,10 +100,11 @@ auto renderSampleCandidates(const RayTracer& tracer, const Camera& camera, const
     FillCandidate c;
     c.rays = 1;
     const int W = camera.width, spp = std::max(1, rs.spp);
-    const uint32_t pix = uint32_t(key / uint64_t(spp));
+    uint32_t pix = 0;
+    int s = 0;
+    renderSampleOf(key, camera, rs, &pix, &s);
     Sampler sampler(rs.seed);
-    const Ray ray =
-        cameraSampleRay(camera, basis, sampler, int(pix % W), int(pix / W), int(key % uint64_t(spp)), spp);
+    const Ray ray = cameraSampleRay(camera, basis, sampler, int(pix % W), int(pix / W), s, spp);
     const PrimaryHit h = tracePrimary(tracer, ray);
     if (!h.valid) return c;
     c.p = h.hit.p;
@@ -141,9 +150,10 @@ using IrradianceFn = std::function<bool(const PrimaryHit& h, Sampler& sampler, u
 
 struct CacheRenderStats {
   uint64_t rays = 0, misses = 0, nonfinite = 0;
+  uint64_t edge_pixels = 0, edge_samples = 0;  // edge samples (core/tile_renderer.h renderTileLoop)
   double seconds = 0;
 };
-// settings.spp jittered samples per pixel (box filter), pixel streams of core/sampler.h, TBB over
+// settings.spp jittered samples per pixel (box filter; more at emitters' outlines, settings.edge_spp), pixel streams of core/sampler.h, TBB over
 // 16x16 tiles in `arena`; deterministic for any thread count.
 Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,

@@ -144,6 +144,8 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
              {"bytes_per_record", bytes_per},
              {"cache_memory_bytes", mem},
              {"render_misses", rst.misses},
+             {"render_edge_pixels", rst.edge_pixels},
+             {"render_edge_samples", rst.edge_samples},
              // ARIC's cs.nonfinite already counts the records its make() refused (fs.rejected) next
              // to its rejected hemisphere samples: once each. Ward's make() counts nothing itself.
              {"nonfinite_rejected", nonfinite + (method == "aric" ? 0 : fs.rejected) + rst.nonfinite}};

@@ -20,7 +20,7 @@ static_assert(sizeof(VolumeCacheParams) == 72, "VolumeCacheParams changed: updat
 static_assert(sizeof(LifetimeParams) == 24, "LifetimeParams changed: update the aric.spatiotemporal codec");
 // (CacheParams::volume_zone, a u8 after grow_lifetimes, took padding: 96 bytes with it and without.)
 static_assert(sizeof(CacheParams) == 96, "CacheParams changed: update the aric.spatiotemporal codec");
-static_assert(sizeof(RenderSettings) == 24, "RenderSettings changed: update the aric.spatiotemporal codec");
+static_assert(sizeof(RenderSettings) == 32, "RenderSettings changed: update the aric.spatiotemporal codec");
 
 std::string addressOf(const void* p) {
   std::ostringstream o;
@@ -164,7 +164,9 @@ std::unique_ptr<VolumeCache> readVolumeCache(RecordReader& r, const SnapshotScen
 struct SpatioTemporalAricCodec {
   // 2: CacheParams::volume_zone after grow_lifetimes. Layout 1 (written before the zone kind existed,
   // when every volume record was adaptive) is still read, as adaptive.
-  static constexpr uint32_t kVersion = 2;
+  // 3: RenderSettings::edge_spp after time (layouts 1-2 read as automatic, -1: a render setting,
+  // the records do not depend on it).
+  static constexpr uint32_t kVersion = 3;
 
   // The construction parameters (SpatioTemporalAric's constructor derives the rest from them).
   template <class IO, class C, class R, class L>
@@ -180,6 +182,7 @@ struct SpatioTemporalAricCodec {
     io.field(rs.seed);
     io.field(rs.threads);
     io.field(rs.time);
+    if (version >= 3) io.field(rs.edge_spp);
     io.field(lp.max_steps);
     io.field(lp.rho);
     io.field(lp.checks);

@@ -498,6 +498,8 @@ MethodResult SpatioTemporalAric::render(const StudyInstant& in, tbb::task_arena&
              {"volume_render_misses", vst.render_misses},
              {"volume_render_relaxed", vst.render_relaxed},
              {"volume_render_points", vst.render_points},
+             {"render_edge_pixels", vst.render_edge_pixels},
+             {"render_edge_samples", vst.render_edge_samples},
              {"nonfinite_rejected", vst.rejected_nonfinite}};
   return r;
 }

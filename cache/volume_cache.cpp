@@ -9,6 +9,7 @@
 
 #include "cache/record_sampling.h"  // kAxisHarmonicCap
 #include "core/sampler.h"
+#include "core/tile_renderer.h"
 
 namespace smokevis {
 
@@ -997,10 +998,8 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
 Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, tbb::task_arena& arena,
                           const SurfaceTermFn& surface, VolumeCacheStats* st) const {
   const auto t_start = std::chrono::steady_clock::now();
-  const int W = camera.width, H = camera.height, spp = std::max(1, settings.spp);
   const float step = params_.render_step > 0 ? params_.render_step : extent_ / 200.0f;
-  Image img(W, H);
-  std::atomic<uint64_t> rays{0}, misses{0}, rejected{0}, relaxed_total{0}, points_total{0};
+  std::atomic<uint64_t> relaxed_total{0}, points_total{0};
   auto defaultSurface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng& rng, uint64_t* r) {
     Spectrum L(0.0f);
     if (h.light >= 0) L += areaRadiance(scene_.lights[h.light], h.ng, wo);
@@ -1018,74 +1017,71 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
     E += vpt_.Li(Ray{offsetRayOrigin(h.p, n), w, kInfinity}, rng, false, nullptr, r) * kPi;
     return L + rho * E * kInvPi;
   };
-  arena.execute([&] {
-    tbb::parallel_for(0, H, [&](int y) {
-      uint64_t r = 0, miss = 0, rej = 0, relaxed_n = 0, points_n = 0;
-      for (int x = 0; x < W; ++x) {
-        std::array<double, kSpectrumBands> acc{};
-        for (int s = 0; s < spp; ++s) {
-          TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
-          const Ray ray = camera.generateRay(float(x) + rng.uniform(), float(y) + rng.uniform());
-          SurfaceHit h;
-          ++r;
-          const bool hit = tracer_.intersect(ray, &h);
-          const float tmax = hit ? h.t : kInfinity;
-          Spectrum L(0.0f), T(1.0f);
-          const Segment seg = mediumSegment(ray, tmax);
-          if (seg.valid && std::isfinite(seg.t1)) {
-            const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1, 2.0f);
-            const int n = std::clamp(int(std::ceil((seg.t1 - seg.t0) / step)), 4, 1024);
-            const float dt = (seg.t1 - seg.t0) / float(n);
-            const float jitter = rng.uniform();
-            for (int j = 0; j < n; ++j) {
-              const Vec3 p = ray.at(seg.t0 + (float(j) + jitter) * dt);
-              Spectrum ss, stt;
-              coefficients(p, &ss, &stt);
-              if (ss.isBlack() && stt.isBlack()) continue;
-              // exact for constant coefficients over the step: T (1 - e^-sigma_t dt) sigma_s/sigma_t
-              Spectrum f;
-              const Spectrum e = exp(stt * -dt);
-              for (int b = 0; b < kSpectrumBands; ++b)
-                f[b] = stt[b] > 1e-12f ? (1.0f - e[b]) * ss[b] / stt[b] : ss[b] * dt;
-              if (!ss.isBlack() && T.maxValue() >= kNegligibleT) {
-                Spectrum phi;
-                bool relaxed = false;
-                ++points_n;
-                if (fluenceFrom(cand, p, &phi, true, &relaxed))
-                  L += T * f * phi * kInv4Pi;
-                else
-                  ++miss;
-                if (relaxed) ++relaxed_n;
-              }
-              T *= e;
-            }
-          }
-          if (hit) {
-            const Vec3 n = dot(h.ng, ray.d) < 0 ? h.ng : h.ng * -1.0f;
-            const Spectrum Ls = surface ? surface(h, n, ray.d * -1.0f, rng, &r) : defaultSurface(h, n, ray.d * -1.0f, rng, &r);
-            L += T * Ls;
-          }
-          if (!L.isFinite()) {
-            ++rej;
-            continue;
-          }
-          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
+  // The tile loop of the other renders (core/tile_renderer.h): the same samples per pixel whatever
+  // the thread count, and edge samples where camera rays end on an emitter. The sample's numbers
+  // come from its own stream (pixel, sample index), not from the loop's sampler.
+  const Camera::RayBasis basis = camera.rayBasis();
+  TileCounters total;
+  Image img = renderTileLoop(camera, settings, arena, {}, &total,
+                             [&](int x, int y, int s, Sampler&, TileCounters& tc, Spectrum* out) {
+    uint64_t& r = tc.rays;
+    uint64_t relaxed_n = 0, points_n = 0;
+    TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
+    const Ray ray = camera.generateRay(basis, float(x) + rng.uniform(), float(y) + rng.uniform());
+    SurfaceHit h;
+    ++r;
+    const bool hit = tracer_.intersect(ray, &h);
+    tc.emitter = hit && h.light >= 0;
+    const float tmax = hit ? h.t : kInfinity;
+    Spectrum L(0.0f), T(1.0f);
+    const Segment seg = mediumSegment(ray, tmax);
+    if (seg.valid && std::isfinite(seg.t1)) {
+      const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1, 2.0f);
+      const int n = std::clamp(int(std::ceil((seg.t1 - seg.t0) / step)), 4, 1024);
+      const float dt = (seg.t1 - seg.t0) / float(n);
+      const float jitter = rng.uniform();
+      for (int j = 0; j < n; ++j) {
+        const Vec3 p = ray.at(seg.t0 + (float(j) + jitter) * dt);
+        Spectrum ss, stt;
+        coefficients(p, &ss, &stt);
+        if (ss.isBlack() && stt.isBlack()) continue;
+        // exact for constant coefficients over the step: T (1 - e^-sigma_t dt) sigma_s/sigma_t
+        Spectrum f;
+        const Spectrum e = exp(stt * -dt);
+        for (int b = 0; b < kSpectrumBands; ++b)
+          f[b] = stt[b] > 1e-12f ? (1.0f - e[b]) * ss[b] / stt[b] : ss[b] * dt;
+        if (!ss.isBlack() && T.maxValue() >= kNegligibleT) {
+          Spectrum phi;
+          bool relaxed = false;
+          ++points_n;
+          if (fluenceFrom(cand, p, &phi, true, &relaxed))
+            L += T * f * phi * kInv4Pi;
+          else
+            ++tc.misses;
+          if (relaxed) ++relaxed_n;
         }
-        for (int b = 0; b < kSpectrumBands; ++b) img.at(x, y)[b] = float(acc[b] / spp);
+        T *= e;
       }
-      rays += r;
-      misses += miss;
-      rejected += rej;
-      relaxed_total += relaxed_n;
-      points_total += points_n;
-    });
+    }
+    if (hit) {
+      const Vec3 n = dot(h.ng, ray.d) < 0 ? h.ng : h.ng * -1.0f;
+      const Spectrum Ls = surface ? surface(h, n, ray.d * -1.0f, rng, &r) : defaultSurface(h, n, ray.d * -1.0f, rng, &r);
+      L += T * Ls;
+    }
+    if (relaxed_n) relaxed_total += relaxed_n;
+    if (points_n) points_total += points_n;
+    *out = L;
+    return true;
   });
+  const uint64_t rays = total.rays, misses = total.misses, rejected = total.rejected;
   if (st) {
     st->rays += rays;
     st->render_misses += misses;
     st->render_relaxed += relaxed_total;
     st->render_points += points_total;
     st->rejected_nonfinite += rejected;
+    st->render_edge_pixels += total.edge_pixels;
+    st->render_edge_samples += total.edge_samples;
     st->render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   }
   return img;

@@ -84,6 +84,7 @@ struct VolumeCacheStats {
   uint64_t render_misses = 0;   // march points no zone covered, even grown x2 (in-scattering counts as 0)
   uint64_t render_points = 0;   // march points that needed in-scattering
   uint64_t render_relaxed = 0;  // march points only a zone grown x2 covered (record fluence used)
+  uint64_t render_edge_pixels = 0, render_edge_samples = 0;  // edge samples (core/tile_renderer.h)
   double fill_seconds = 0, render_seconds = 0;
   size_t memory_bytes = 0;
 };

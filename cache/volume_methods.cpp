@@ -145,6 +145,8 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
              {"volume_render_misses", vst.render_misses},
              {"volume_render_relaxed", vst.render_relaxed},
              {"volume_render_points", vst.render_points},
+             {"render_edge_pixels", vst.render_edge_pixels},
+             {"render_edge_samples", vst.render_edge_samples},
              {"volume_segments", vst.segments},
              {"volume_segments_skipped", vst.segments_skipped},
              {"axes_cut_by_rho", cs.axes_cut},

@@ -257,7 +257,7 @@ FillStats WardCache::fillFromRenderSamples(const Scene& scene, const RayTracer& 
                                            const ProgressCallback& progress) {
   const PathTracer pt(scene, tracer);
   auto floor = [&](float dist) { return pixelFloor(camera, dist); };
-  return wardFill(*this, pt, renderSampleBatches(camera.width, camera.height, std::max(1, rs.spp)),
+  return wardFill(*this, pt, renderSampleBatches(tracer, camera, rs, arena),
                   renderSampleCandidates(tracer, camera, rs, floor), arena, rays_out, progress);
 }
 

@@ -17,7 +17,7 @@ namespace {
 
 struct RenderOptions {
   std::string scene, method = "pt", out, png, stats;
-  int spp = 64, width = 0, height = 0, threads = 0;
+  int spp = 64, edge_spp = -1, width = 0, height = 0, threads = 0;
   uint64_t seed = 0;
   double time = 0;
   double exposure = std::numeric_limits<double>::quiet_NaN();
@@ -45,6 +45,7 @@ void runRender(const RenderOptions& o) {
   const RayTracer tracer(scene);
   RenderSettings rs;
   rs.spp = o.spp;
+  rs.edge_spp = o.edge_spp;
   rs.seed = o.seed;
   rs.threads = o.threads;
   rs.time = float(o.time);
@@ -95,6 +96,11 @@ const CommandRegistration reg(10, [](CLI::App& app) {
   cmd->add_option("--method", o->method, "Rendering method: pt (reference path tracer) or a cache (aric, mdic, hmdic)")
       ->capture_default_str();
   cmd->add_option("--spp", o->spp, "Samples per pixel")->capture_default_str()->check(CLI::Range(1, 1 << 24));
+  cmd->add_option("--edge-spp", o->edge_spp,
+                  "Cache renders: samples per pixel where a directly seen emitter's outline crosses it "
+                  "(default -1: 16 x --spp, at most max(--spp, 1024); 0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 24));
   cmd->add_option("--width", o->width, "Image width in pixels (default: the scene camera's)")->check(CLI::Range(1, 16384));
   cmd->add_option("--height", o->height, "Image height in pixels (default: the scene camera's)")->check(CLI::Range(1, 16384));
   cmd->add_option("--seed", o->seed, "Random seed (same seed => same image for any thread count)")->capture_default_str();

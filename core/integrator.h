@@ -35,6 +35,10 @@ struct RenderSettings {
   uint64_t seed = 0;
   int threads = 0;    // 0 = all cores (TBB default)
   float time = 0.0f;  // simulation time (s), selects/blends smoke keyframes
+  // Camera samples per pixel at the outlines of directly seen emitters, for the renders that tell
+  // where they are (the cache renders; core/tile_renderer.h edgeSamplesPerPixel): < 0 automatic
+  // (16 x spp, at most max(spp, 1024)), 0 none, else that many (at least spp).
+  int edge_spp = -1;
 };
 
 struct RenderStats {

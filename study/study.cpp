@@ -278,7 +278,7 @@ Study parseStudy(const json& j, const std::string& file, const std::string& base
   const Validator V{file};
   if (!j.is_object()) V.fail("", "a study is a JSON object");
   V.allowOnly(j, "", {"format", "name", "description", "scene", "camera", "times", "method", "accuracy", "spp",
-                      "seed", "resolution", "outputs", "visibility"});
+                      "edge_spp", "seed", "resolution", "outputs", "visibility"});
   if (!j.contains("format")) V.fail("/format", std::string("missing; expected \"") + kStudyFormat + "\"");
   if (V.string(j["format"], "/format") != kStudyFormat)
     V.fail("/format", std::string("unsupported format; this build reads \"") + kStudyFormat + "\"");
@@ -322,6 +322,7 @@ Study parseStudy(const json& j, const std::string& file, const std::string& base
   }
   if (j.contains("accuracy")) s.params = parseAccuracy(V, j["accuracy"]);
   if (j.contains("spp")) s.spp = int(V.integer(j["spp"], "/spp", 1, limits.max_spp));
+  if (j.contains("edge_spp")) s.edge_spp = int(V.integer(j["edge_spp"], "/edge_spp", 0, limits.max_spp));
   if (j.contains("seed")) s.seed = uint64_t(V.integer(j["seed"], "/seed", 0, (int64_t(1) << 53)));
   if (j.contains("resolution")) {
     const json& r = j["resolution"];
@@ -401,6 +402,7 @@ json studyToJson(const Study& s) {
                    {"rmax", s.params.rmax}, {"record_samples", s.params.record_samples}, {"a", s.params.a},
                    {"chi", s.params.chi}, {"volume_zone", volumeZoneName(s.params.volume_zone)}};
   j["spp"] = s.spp;
+  if (s.edge_spp >= 0) j["edge_spp"] = s.edge_spp;
   j["seed"] = s.seed;
   if (s.width > 0) j["resolution"] = {s.width, s.height};
   j["outputs"] = {{"exr", s.outputs.exr}, {"luminance", s.outputs.luminance}, {"png", s.outputs.png},

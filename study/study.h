@@ -80,6 +80,7 @@ struct Study {
   std::string method = "pt";
   CacheParams params;
   int spp = 16;
+  int edge_spp = -1;  // camera samples at emitters' outlines (RenderSettings::edge_spp; -1 automatic)
   uint64_t seed = 0;
   int width = 0, height = 0;  // 0 = the scene camera's resolution
   StudyOutputs outputs;

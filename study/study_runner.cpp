@@ -165,6 +165,7 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
   auto frameSettings = [&](const FrameSpec& f) {
     RenderSettings rs;
     rs.spp = study.spp;
+    rs.edge_spp = study.edge_spp;
     rs.seed = study.seed;
     rs.threads = opt.threads;
     rs.time = float(f.time);

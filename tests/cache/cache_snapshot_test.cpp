@@ -430,7 +430,8 @@ TEST(CacheSnapshot, VolumeLayoutOneIsReadWithTheRadiusItWasMadeWith) {
 }
 
 // A spatio-temporal section of layout 1 (before CacheParams::volume_zone: one byte less after
-// grow_lifetimes) is read, as adaptive zones: re-serialised it is today's layout 2 of the same cache.
+// grow_lifetimes; before RenderSettings::edge_spp: 4 bytes less after the render time) is read, as
+// adaptive zones and automatic edge samples: re-serialised it is today's layout 3 of the same cache.
 TEST(CacheSnapshot, SpatioTemporalLayoutOneIsReadAsAdaptive) {
   Smoke& s = smoke();
   const CacheSnapshot snap = serializeCacheState(*s.state, &s.scene, s.tracer.get());
@@ -438,11 +439,19 @@ TEST(CacheSnapshot, SpatioTemporalLayoutOneIsReadAsAdaptive) {
   ASSERT_NE(sectionOf(old, "aric.spatiotemporal"), nullptr);
   std::string& pl = const_cast<SnapshotSection*>(sectionOf(old, "aric.spatiotemporal"))->payload;
   const size_t ver = layoutVersionAt(pl);
-  ASSERT_EQ(uint8_t(pl[ver]), 2u);
+  ASSERT_EQ(uint8_t(pl[ver]), 3u);
   // version u32, rho alpha rmin rmax (4 doubles), record_samples i32, a, chi (doubles), grow_lifetimes u8
   const size_t zone = ver + 4 + 32 + 4 + 8 + 8 + 1;
   ASSERT_EQ(uint8_t(pl[zone]), uint8_t(VolumeZone::Adaptive));
+  // zone u8, records_png (u32 length + bytes), spp i32, seed u64, threads i32, time f32, edge_spp i32
+  const uint32_t png_len = uint8_t(pl[zone + 1]) | uint32_t(uint8_t(pl[zone + 2])) << 8 |
+                           uint32_t(uint8_t(pl[zone + 3])) << 16 | uint32_t(uint8_t(pl[zone + 4])) << 24;
+  const size_t edge = zone + 1 + 4 + png_len + 4 + 8 + 4 + 4;
+  int32_t edge_spp = 0;
+  std::memcpy(&edge_spp, &pl[edge], 4);
+  ASSERT_EQ(edge_spp, -1);  // the fixture's (automatic), what layouts 1 and 2 read as
   pl[ver] = char(1);
+  pl.erase(edge, 4);
   pl.erase(zone, 1);
   const auto back = deserializeCacheState(old, "old.svcache", &s.scene, s.tracer.get());
   ASSERT_TRUE(back->temporal);

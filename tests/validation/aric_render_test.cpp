@@ -17,6 +17,27 @@ using namespace smokevis::testing;
 
 namespace {
 using smokevis::testing::relRmseLuminance;
+
+// The 32 x 32 test box, its converged pt image (1024 spp, seed 5) and the pixels near its emitter
+// (pixelsNearEmitters), made once for the tests that measure against it.
+struct ConvergedBox {
+  Scene s = smallCornellLikeBox(32, 32);
+  RayTracer tracer{s};
+  Image ref;
+  std::vector<uint8_t> near;
+  ConvergedBox() {
+    RenderSettings rs;
+    rs.spp = 1024;
+    rs.seed = 5;
+    rs.threads = 2;
+    ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{}).image;
+    near = pixelsNearEmitters(tracer, s.camera);
+  }
+};
+const ConvergedBox& convergedBox() {
+  static const ConvergedBox box;
+  return box;
+}
 }  // namespace
 
 TEST(AricRender, IdenticalRecordsAndImagesForOneAndTwoThreadsNoNaN) {
@@ -49,8 +70,11 @@ TEST(AricRender, IdenticalRecordsAndImagesForOneAndTwoThreadsNoNaN) {
         EXPECT_TRUE(ra[i].p == rb[i].p && ra[i].E == rb[i].E && ra[i].G2[3] == rb[i].G2[3]) << i;
         for (int k = 0; k < kAricAxes; ++k) EXPECT_EQ(ra[i].len[k], rb[i].len[k]);
       }
-      // Rendering from the records casts one camera ray per sample and nothing else.
-      EXPECT_EQ(a.stats["render_rays"].get<uint64_t>(), uint64_t(24 * 24 * 2));
+      // Rendering from the records casts one camera ray per sample (edge samples included) and
+      // nothing else.
+      EXPECT_EQ(a.stats["render_rays"].get<uint64_t>(),
+                uint64_t(24 * 24 * 2) + a.stats["render_edge_samples"].get<uint64_t>());
+      EXPECT_GT(a.stats["render_edge_pixels"].get<uint64_t>(), 0u);  // the box's luminaire is in view
     }
     // A second render reuses the records (same view: nothing new). Not for HMDIC: its neighbour
     // clamping shrinks radii after the fact, so a second pass finds a few uncovered points.
@@ -86,6 +110,42 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
   }
 }
 
+// Edge samples (docs/method.md "Edge samples"): at 4 camera samples per pixel, the pixels the
+// luminaire's outline crosses are most of a cache render's whole-image error against the converged
+// path tracer (a bright panel, partly covered); the automatic edge samples (64 there) must take
+// most of it out, for ARIC and for a Ward cache alike, and leave the error away from the emitter as
+// it was (the pixels it excludes are the ones that change). The fill covers the edge samples too
+// (cache/cache_common.h renderSampleBatches): no shaded point without a record. (HMDIC: 0.117 ->
+// 0.008 here too, but its neighbour clamping leaves a few points uncovered, as without edges.)
+TEST(AricRender, EdgeSamplesTakeTheLuminairesOutlineOutOfTheWholeImageError) {
+  const ConvergedBox& box = convergedBox();
+  const Scene& s = box.s;
+  const RayTracer& tracer = box.tracer;
+  const Image& ref = box.ref;
+  const std::vector<uint8_t>& near = box.near;
+  RenderSettings rs;
+  rs.threads = 2;
+  rs.spp = 4;
+  rs.seed = 1;
+  for (const std::string m : {"aric", "mdic"}) {
+    CacheParams p;
+    p.record_samples = 256;
+    rs.edge_spp = 0;
+    const MethodResult plain = renderWithMethod(m, s, tracer, s.camera, rs, p);
+    rs.edge_spp = -1;
+    const MethodResult edged = renderWithMethod(m, s, tracer, s.camera, rs, p);
+    const double w0 = relRmseLuminance(plain.image, ref), w1 = relRmseLuminance(edged.image, ref);
+    const double a0 = luminanceRelRMSE(plain.image, ref, near), a1 = luminanceRelRMSE(edged.image, ref, near);
+    std::printf("%s: whole image %.4f -> %.4f, away from the emitter %.4f -> %.4f, %d edge pixels\n", m.c_str(), w0,
+                w1, a0, a1, edged.stats["render_edge_pixels"].get<int>());
+    EXPECT_EQ(plain.stats["render_edge_pixels"].get<int>(), 0) << m;
+    EXPECT_GT(edged.stats["render_edge_pixels"].get<int>(), 0) << m;
+    EXPECT_LT(w1, 0.5 * w0) << m;
+    EXPECT_LT(a1, 1.1 * a0) << m;
+    EXPECT_EQ(edged.stats["render_misses"].get<int>(), 0) << m << ": an edge sample without a record";
+  }
+}
+
 // Regression for the Cornell-box plateau (docs/method.md "Filling at the render's samples"): the
 // caches were filled at pixel centres only, so jittered render samples between them found no
 // record (ARIC 2%, MDIC 19% of the samples) and fell back to relaxed zones or to zero: images 3-7%
@@ -100,16 +160,14 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
 // and axes reaching the surrounding surfaces (docs/method.md "Equivalent sources", "Visibility of
 // indirect sources", "Axis lengths").
 TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
-  const int W = 32, H = 32;
-  const Scene s = smallCornellLikeBox(W, H);
-  RayTracer tracer(s);
-  RenderSettings rs;
-  rs.spp = 1024;
-  rs.seed = 5;
-  rs.threads = 2;
-  const Image ref = renderWithMethod("pt", s, tracer, s.camera, rs, CacheParams{}).image;
+  const ConvergedBox& box = convergedBox();
+  const Scene& s = box.s;
+  const RayTracer& tracer = box.tracer;
+  const Image& ref = box.ref;
   // Pixels at least 2 pixels away from any pixel whose centre sees the emitter.
-  const std::vector<uint8_t> near = pixelsNearEmitters(tracer, s.camera);
+  const std::vector<uint8_t>& near = box.near;
+  RenderSettings rs;
+  rs.threads = 2;
   auto measure = [&](const Image& a, double* bias, double* rmse) {
     *bias = luminanceBias(a, ref, near);
     *rmse = luminanceRelRMSE(a, ref, near);
