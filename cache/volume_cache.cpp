@@ -931,6 +931,7 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
     if (stride == 1) break;
   }
   std::atomic<uint64_t> rays{0}, skipped{0}, segs{0};
+  const Camera::RayBasis basis = camera.rayBasis();  // once per fill, not per camera ray
   for (const auto& batch : batches) {
     std::vector<uint8_t> active(batch.size(), 1);
     for (int round = 0; round < std::max(1, params_.max_rounds); ++round) {
@@ -940,7 +941,7 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
         tbb::parallel_for(size_t(0), batch.size(), [&](size_t i) {
           if (!active[i]) return;
           const uint32_t id = batch[i];
-          const Ray ray = camera.generateRay(float(id % W) + 0.5f, float(id / W) + 0.5f);
+          const Ray ray = camera.generateRay(basis, float(id % W) + 0.5f, float(id / W) + 0.5f);
           uint64_t r = 0;
           bool sk = false;
           want[i] = propose(ray, id, &pos[i], &sk, &r) ? 1 : 0;
