@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "cache/cache_common.h"
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/geometry.h"
@@ -129,6 +130,52 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
     prev_err = err;
   }
   EXPECT_LT(prev_err, 0.08);
+}
+
+// Edge samples in the volume render (docs/method.md "Edge samples"): a luminaire on the back wall of
+// the black hazy room, seen through the haze. At 4 camera samples its outline pixels are most of the
+// whole-image error against the path-traced reference; with edge samples (256 there) the error must
+// fall to less than half, and pixels away from the luminaire must not change at all (same records,
+// same samples).
+TEST(VolumeCache, EdgeSamplesResolveALuminaireSeenThroughHaze) {
+  Scene sc = testing::mediumRoomBlack(24);
+  testing::addAreaLightQuad(sc, {0.6f, 1.0f, 0.001f}, {1.4f, 1.0f, 0.001f}, {1.4f, 1.6f, 0.001f},
+                            {0.6f, 1.6f, 0.001f}, 2000.0, sc.materials.size() - 1);  // normal +z
+  RayTracer tracer(sc);
+  RenderSettings ref_rs;
+  ref_rs.spp = 4096;
+  ref_rs.seed = 99;
+  ref_rs.threads = 2;
+  RenderStats rst;
+  const Image ref = renderVolumePathTraced(sc, tracer, sc.camera, ref_rs, &rst);
+  VolumeCacheParams p = fastParams();
+  p.record_samples = 256;
+  VolumeCache cache(sc, tracer, p);
+  tbb::task_arena arena(2);
+  VolumeCacheStats st;
+  cache.fill(sc.camera, arena, &st);
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.edge_spp = 0;
+  VolumeCacheStats s0, s1;
+  const Image plain = cache.render(sc.camera, rs, arena, {}, &s0);
+  rs.edge_spp = 256;
+  const Image edged = cache.render(sc.camera, rs, arena, {}, &s1);
+  const double e0 = relRmseLuminance(plain, ref), e1 = relRmseLuminance(edged, ref);
+  std::printf("whole image relRMSE %.4f -> %.4f, %llu edge pixels\n", e0, e1,
+              (unsigned long long)s1.render_edge_pixels);
+  EXPECT_EQ(s0.render_edge_pixels, 0u);
+  EXPECT_GT(s1.render_edge_pixels, 0u);
+  EXPECT_EQ(s1.render_edge_samples, s1.render_edge_pixels * (256u - 4u));
+  EXPECT_LT(e1, 0.5 * e0);
+  const std::vector<uint8_t> near = pixelsNearEmitters(tracer, sc.camera, 3);
+  int far = 0;
+  for (size_t i = 0; i < plain.pixels.size(); ++i)
+    if (!near[i]) {
+      ++far;
+      for (int b = 0; b < kSpectrumBands; ++b) ASSERT_EQ(plain.pixels[i][b], edged.pixels[i][b]) << i;
+    }
+  EXPECT_GT(far, 400);  // most of the 576 pixels
 }
 
 // `--method aric` with CacheParams::volume_zone (what `--volume-zone` and a study's
