@@ -70,6 +70,9 @@ target_link_libraries(smokevis_core PUBLIC embree OpenVDB::openvdb TBB::tbb Open
   spdlog::spdlog nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader OpenSSL::Crypto Threads::Threads)
 target_compile_definitions(smokevis_core PUBLIC SMOKEVIS_DATA_DIR="${SMOKEVIS_DATA_DIR}"
   SMOKEVIS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Spectral exp (core/spectrum.cpp) is branch-free selects on float compares; GCC if-converts and
+# vectorises them only without trapping math (smokevis never enables floating-point exceptions).
+set_source_files_properties(${CMAKE_SOURCE_DIR}/core/spectrum.cpp PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 file(GLOB CACHE_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/cache/*.cpp)
 if(CACHE_SOURCES)

@@ -144,8 +144,10 @@ struct SourceSet {
       if (!tracer.visible(P, e.target)) return Spectrum(0.0f);
     }
     Spectrum t = freeze ? e.tau_x : tauDet(media, P, e.s.pos, time);
-    if (freeze)  // the path's length changed by r - d_x, through the medium at x_R
-      for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, t[b] * std::exp(-sigma_x[b] * (r - e.d_x)));
+    if (freeze) {  // the path's length changed by r - d_x, through the medium at x_R
+      const Spectrum c = exp(sigma_x * -(r - e.d_x));  // the vectorised exp (core/spectrum.cpp)
+      for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(1.0f, t[b] * c[b]);
+    }
     if (!e.tau_ref.isBlack())
       for (int b = 0; b < kSpectrumBands; ++b) t[b] = std::min(t[b], kMaxTauRatio * e.tau_ref[b]);
     return I * t * g;

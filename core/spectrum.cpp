@@ -1,6 +1,10 @@
 #include "core/spectrum.h"
 
 #include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <fstream>
 #include <sstream>
 
@@ -9,10 +13,38 @@
 
 namespace smokevis {
 
+// e^x band by band without libm's scalar expf (which was ~15 % of a smoke render with the
+// caches: every transmittance is one): Cody-Waite range reduction x = k ln2 + r, |r| <= ln2 / 2,
+// e^r by the degree-7 minimax-type polynomial of Cephes' expf (S. L. Moshier, "Methods and
+// Programs for Mathematical Functions", 1989), 2^k put into the exponent bits. Branch-free, so
+// the loop vectorises (AVX2: 8 bands per step). Within 2 ulp of std::exp over the normal range;
+// below -86.6 (e^x < 2.3e-38, next to the smallest normal float) 0, above 88.72 +inf, NaN stays
+// NaN (tests/core/spectrum_test.cpp). 2^k as 2^(k-1) * 2, so that k = 128 (x up to 88.72) stays
+// finite.
 Spectrum exp(const Spectrum& a) {
-  Spectrum r;
-  for (int i = 0; i < kSpectrumBands; ++i) r[i] = std::exp(a[i]);
-  return r;
+  constexpr float kLo = -86.6f, kHi = 88.72283f;
+  constexpr float kLog2e = 1.44269504088896341f, kC1 = 0.693359375f, kC2 = -2.12194440e-4f;
+  Spectrum out;
+  for (int i = 0; i < kSpectrumBands; ++i) {
+    const float x = a[i];
+    float xc = x < kLo ? kLo : x;  // selects, not std::min / max: they vectorise (CMakeLists.txt)
+    xc = xc > kHi ? kHi : xc;
+    const float k = std::floor(xc * kLog2e + 0.5f);
+    const float r = (xc - k * kC1) - k * kC2;
+    float p = 1.9875691500e-4f;
+    p = p * r + 1.3981999507e-3f;
+    p = p * r + 8.3334519073e-3f;
+    p = p * r + 4.1665795894e-2f;
+    p = p * r + 1.6666665459e-1f;
+    p = p * r + 5.0000001201e-1f;
+    const float er = p * r * r + r + 1.0f;
+    const float scale = std::bit_cast<float>(uint32_t(int32_t(k) + 126) << 23);  // 2^(k-1)
+    float y = er * scale * 2.0f;
+    y = x < kLo ? 0.0f : y;
+    y = x > kHi ? std::numeric_limits<float>::infinity() : y;
+    out[i] = x != x ? x : y;
+  }
+  return out;
 }
 Spectrum sqrt(const Spectrum& a) {
   Spectrum r;

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
 #include "core/error.h"
 
 using namespace smokevis;
@@ -10,6 +14,43 @@ TEST(Spectrum, HasFortyOneBandsFrom380To780) {
   EXPECT_EQ(kSpectrumBands, 41);
   EXPECT_FLOAT_EQ(bandCenter(0), 380.0f);
   EXPECT_FLOAT_EQ(bandCenter(40), 780.0f);
+}
+
+// exp (core/spectrum.cpp, a polynomial instead of libm's expf): within 2 ulp of std::exp over the
+// range transmittances use, exact at 0, 0 / inf / NaN at the ends.
+TEST(Spectrum, ExpMatchesStdExpWithinTwoUlp) {
+  double worst = 0;
+  for (int j = 0; j < 4000; ++j) {
+    Spectrum x;
+    for (int i = 0; i < kSpectrumBands; ++i) x[i] = -86.5f + 175.0f * float(j * kSpectrumBands + i) / (4000.0f * kSpectrumBands);
+    const Spectrum y = exp(x);
+    for (int i = 0; i < kSpectrumBands; ++i) {
+      const float e = std::exp(x[i]);
+      ASSERT_TRUE(std::isfinite(y[i])) << x[i];
+      const double ulp = std::nextafter(e, std::numeric_limits<float>::infinity()) - e;
+      worst = std::max(worst, std::fabs(double(y[i]) - double(e)) / ulp);
+    }
+  }
+  std::printf("largest error %.2f ulp\n", worst);
+  EXPECT_LE(worst, 2.0);
+  Spectrum s(0.0f);
+  s[1] = -1e-30f;
+  s[2] = -200.0f;
+  s[3] = 200.0f;
+  s[4] = std::nanf("");
+  s[5] = -std::numeric_limits<float>::infinity();
+  s[6] = 88.7f;
+  s[7] = -1.0f;
+  const Spectrum y = exp(s);
+  EXPECT_EQ(y[0], 1.0f);
+  EXPECT_EQ(y[1], 1.0f);
+  EXPECT_EQ(y[2], 0.0f);
+  EXPECT_EQ(y[3], std::numeric_limits<float>::infinity());
+  EXPECT_TRUE(std::isnan(y[4]));
+  EXPECT_EQ(y[5], 0.0f);
+  EXPECT_TRUE(std::isfinite(y[6]));
+  EXPECT_NEAR(y[6], std::exp(88.7f), 2e-7 * std::exp(88.7f));
+  EXPECT_NEAR(y[7], 0.36787944f, 1e-7);
 }
 
 TEST(Spectrum, VectorArithmetic) {
