@@ -37,6 +37,7 @@ TEST(Study, MinimalDefaults) {
   EXPECT_TRUE(s.scene.id.empty());
   EXPECT_EQ(s.method, "pt");
   EXPECT_EQ(s.spp, 16);
+  EXPECT_EQ(s.edge_spp, -1);  // automatic edge samples (RenderSettings::edge_spp)
   ASSERT_EQ(s.times.size(), 1u);
   EXPECT_TRUE(s.camera.keys.empty());
   EXPECT_EQ(s.name, "dir");
@@ -68,6 +69,9 @@ TEST(Study, ErrorsNameTheJsonPath) {
   j = minimal();
   j["spp"] = 0;
   EXPECT_EQ(errorField(j), "/spp");
+  j = minimal();
+  j["edge_spp"] = -1;  // absent means automatic; written, it is a count (0 = none)
+  EXPECT_EQ(errorField(j), "/edge_spp");
   j = minimal();
   j["resolution"] = {16, 2.5};
   EXPECT_EQ(errorField(j), "/resolution/1");
@@ -179,6 +183,7 @@ TEST(Study, CanonicalJsonRoundTrips) {
   j["times"] = {{"start", 0}, {"end", 2}, {"step", 0.5}};
   j["resolution"] = {16, 8};
   j["spp"] = 3;
+  j["edge_spp"] = 0;
   j["seed"] = 42;
   j["outputs"] = {{"png", false}};
   j["accuracy"] = {{"chi", 0.02}, {"volume_zone", "sphere-harmonic"}};
@@ -188,6 +193,7 @@ TEST(Study, CanonicalJsonRoundTrips) {
   const Study b = parseStudy(studyToJson(a), "again", "");
   EXPECT_EQ(b.times, a.times);
   EXPECT_EQ(b.spp, 3);
+  EXPECT_EQ(b.edge_spp, 0);
   EXPECT_EQ(b.seed, 42u);
   EXPECT_EQ(b.width, 16);
   EXPECT_FALSE(b.outputs.png);
