@@ -28,6 +28,9 @@ struct Spectrum {
   float& operator[](int i) { return v[i]; }
   float operator[](int i) const { return v[i]; }
 
+  // The binary operators are always inlined: GCC kept them out of line in the volume code's hot
+  // loops (~12 % of the spatio-temporal benchmark's samples in the call), ~3 % of an ARIC smoke
+  // render, the same numbers.
 #define SMOKEVIS_SPECTRUM_OP(op)                                                      \
   Spectrum& operator op##=(const Spectrum& o) {                                       \
     for (int i = 0; i < kSpectrumBands; ++i) v[i] op## = o.v[i];                      \
@@ -37,8 +40,8 @@ struct Spectrum {
     for (int i = 0; i < kSpectrumBands; ++i) v[i] op## = s;                           \
     return *this;                                                                     \
   }                                                                                   \
-  Spectrum operator op(const Spectrum& o) const { Spectrum r = *this; return r op## = o; } \
-  Spectrum operator op(float s) const { Spectrum r = *this; return r op## = s; }
+  [[gnu::always_inline]] Spectrum operator op(const Spectrum& o) const { Spectrum r = *this; return r op## = o; } \
+  [[gnu::always_inline]] Spectrum operator op(float s) const { Spectrum r = *this; return r op## = s; }
   SMOKEVIS_SPECTRUM_OP(+)
   SMOKEVIS_SPECTRUM_OP(-)
   SMOKEVIS_SPECTRUM_OP(*)
