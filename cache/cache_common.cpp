@@ -84,7 +84,7 @@ std::vector<std::vector<uint64_t>> renderSampleBatches(const RayTracer& tracer, 
         uint8_t f = 0;
         for (int s = 0; s < spp; ++s) {
           const PrimaryHit h = tracePrimary(tracer, cameraSampleRay(camera, basis, sampler, x, y, s, spp));
-          f |= h.valid && h.hit.light >= 0 ? 1 : 2;
+          f |= emitterFlag(h.valid && h.hit.light >= 0);
         }
         seen[size_t(y) * W + x] = f;
       }

@@ -46,8 +46,9 @@ std::vector<uint8_t> pixelsNearEmitters(const RayTracer& tracer, const Camera& c
 // (the loop then counts a miss and uses `fallback`).
 // The camera ray of render sample `s` of pixel (x, y) at `spp` samples per pixel, exactly as
 // renderFromIrradiance() generates it (spp = 1: the pixel centre for s = 0; else, and for an edge
-// pixel's further samples s >= spp, a jittered position from the pixel's sampler stream). Leaves `sampler` at the dimension the shading code continues from.
-// `basis` = camera.rayBasis(), computed once per pass (the same rays as without it).
+// pixel's further samples s >= spp, a jittered position from the pixel's sampler stream). Leaves
+// `sampler` at the dimension the shading code continues from. `basis` = camera.rayBasis(),
+// computed once per pass (the same rays as without it).
 Ray cameraSampleRay(const Camera& camera, const Camera::RayBasis& basis, Sampler& sampler, int x, int y, int s,
                     int spp);
 // The render's samples as fill candidates (pixel * spp + s): for each sample index s, the
@@ -153,8 +154,9 @@ struct CacheRenderStats {
   uint64_t edge_pixels = 0, edge_samples = 0;  // edge samples (core/tile_renderer.h renderTileLoop)
   double seconds = 0;
 };
-// settings.spp jittered samples per pixel (box filter; more at emitters' outlines, settings.edge_spp), pixel streams of core/sampler.h, TBB over
-// 16x16 tiles in `arena`; deterministic for any thread count.
+// settings.spp jittered samples per pixel (box filter; more at emitters' outlines,
+// settings.edge_spp), pixel streams of core/sampler.h, TBB over 16x16 tiles in `arena`;
+// deterministic for any thread count.
 Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
                            const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress);

@@ -1024,9 +1024,7 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
   // the thread count, and edge samples where camera rays end on an emitter. The sample's numbers
   // come from its own stream (pixel, sample index), not from the loop's sampler.
   const Camera::RayBasis basis = camera.rayBasis();
-  TileCounters total;
-  Image img = renderTileLoop(camera, settings, arena, {}, &total,
-                             [&](int x, int y, int s, Sampler&, TileCounters& tc, Spectrum* out) {
+  auto sample = [&](int x, int y, int s, Sampler&, TileCounters& tc, Spectrum* out) {
     uint64_t& r = tc.rays;
     uint64_t relaxed_n = 0, points_n = 0;
     TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
@@ -1075,14 +1073,15 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
     if (points_n) points_total += points_n;
     *out = L;
     return true;
-  });
-  const uint64_t rays = total.rays, misses = total.misses, rejected = total.rejected;
+  };
+  TileCounters total;
+  Image img = renderTileLoop(camera, settings, arena, {}, &total, sample);
   if (st) {
-    st->rays += rays;
-    st->render_misses += misses;
+    st->rays += total.rays;
+    st->render_misses += total.misses;
     st->render_relaxed += relaxed_total;
     st->render_points += points_total;
-    st->rejected_nonfinite += rejected;
+    st->rejected_nonfinite += total.rejected;
     st->render_edge_pixels += total.edge_pixels;
     st->render_edge_samples += total.edge_samples;
     st->render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();

@@ -43,9 +43,13 @@ inline int edgeSamplesPerPixel(const RenderSettings& s) {
   return std::max(spp, s.edge_spp);
 }
 
-// The pixels that get edge samples, from per-pixel flags of the first samples (bit 0: some sample
-// saw an emitter, bit 1: some did not): those whose 3 x 3 neighbourhood has both (1, else 0;
-// row-major). *any: whether there is one.
+// A pixel's flags over its first samples: the OR of emitterFlag() of each (bit 0: some sample saw
+// an emitter, bit 1: some did not). The render's first pass and the fill's search for the edge
+// samples (cache/cache_common.cpp renderSampleBatches) both use it, so they pick the same pixels.
+inline uint8_t emitterFlag(bool saw_emitter) { return saw_emitter ? 1 : 2; }
+
+// The pixels that get edge samples, from the per-pixel flags above: those whose 3 x 3
+// neighbourhood has both (1, else 0; row-major). *any: whether there is one.
 inline std::vector<uint8_t> edgePixels(int W, int H, const std::vector<uint8_t>& seen, bool* any) {
   std::vector<uint8_t> edge(seen.size(), 0);
   *any = false;
@@ -85,7 +89,7 @@ Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::
   const int tx = (W + kTile - 1) / kTile, ty = (H + kTile - 1) / kTile, ntiles = tx * ty;
   const int spp = std::max(1, settings.spp);
   const int edge_spp = edgeSamplesPerPixel(settings);
-  // Per pixel: bit 0 = some sample saw an emitter, bit 1 = some sample did not (first pass only).
+  // Per pixel: the OR of emitterFlag() over its first spp samples (first pass only).
   std::vector<uint8_t> seen(edge_spp > spp ? size_t(W) * size_t(H) : 0, 0);
   std::vector<uint8_t> edge;  // pixels that get edge samples (second pass)
   std::atomic<uint64_t> rays{0}, misses{0}, rejected{0}, edge_pixels{0}, edge_samples{0};
@@ -113,7 +117,7 @@ Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::
         for (int s = s0; s < s1; ++s) {
           tc.emitter = false;
           const bool got = sample(x, y, s, sampler, tc, &L);
-          flags |= tc.emitter ? 1 : 2;
+          flags |= emitterFlag(tc.emitter);
           if (!got) continue;
           if (!L.isFinite()) {
             ++tc.rejected;

@@ -118,11 +118,7 @@ TEST(AricRender, CloseToTheConvergedPathTracerAndBetterWithSmallerRho) {
 // (cache/cache_common.h renderSampleBatches): no shaded point without a record. (HMDIC: 0.117 ->
 // 0.008 here too, but its neighbour clamping leaves a few points uncovered, as without edges.)
 TEST(AricRender, EdgeSamplesTakeTheLuminairesOutlineOutOfTheWholeImageError) {
-  const ConvergedBox& box = convergedBox();
-  const Scene& s = box.s;
-  const RayTracer& tracer = box.tracer;
-  const Image& ref = box.ref;
-  const std::vector<uint8_t>& near = box.near;
+  const auto& [s, tracer, ref, near] = convergedBox();
   RenderSettings rs;
   rs.threads = 2;
   rs.spp = 4;
@@ -160,12 +156,8 @@ TEST(AricRender, EdgeSamplesTakeTheLuminairesOutlineOutOfTheWholeImageError) {
 // and axes reaching the surrounding surfaces (docs/method.md "Equivalent sources", "Visibility of
 // indirect sources", "Axis lengths").
 TEST(AricRender, NoBiasAgainstConvergedPathTracerAndErrorFallsWithQuality) {
-  const ConvergedBox& box = convergedBox();
-  const Scene& s = box.s;
-  const RayTracer& tracer = box.tracer;
-  const Image& ref = box.ref;
-  // Pixels at least 2 pixels away from any pixel whose centre sees the emitter.
-  const std::vector<uint8_t>& near = box.near;
+  // near: pixels at least 2 pixels away from any pixel whose centre sees the emitter.
+  const auto& [s, tracer, ref, near] = convergedBox();
   RenderSettings rs;
   rs.threads = 2;
   auto measure = [&](const Image& a, double* bias, double* rmse) {
