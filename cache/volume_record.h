@@ -159,12 +159,34 @@ VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitP
   const double y0 = photometric(phi0);
   float D[kMax];
   Spectrum F[kMax];
-  for (int pass = 0; pass < std::max(p.max_passes, 1); ++pass) {
+  int m_prev = 0;  // the previous pass's evaluations (D, F), kept for the next pass
+  float D_prev[kMax];
+  Spectrum F_prev[kMax];
+  // A pass's points D_j = L (j + 1) / M; where one coincides with a point of the previous pass its
+  // value is taken from that pass, at that pass's D (value() is deterministic: the same fit). The
+  // shortened L is the previous pass's D_{f-1} (f: its first failing point), so gcd(f, M) of the
+  // points coincide (1 for f = 0); "coincide" is within 1e-5 L, as the two Ds round differently.
+  auto evaluatePass = [&] {
     for (int j = 0; j < M; ++j) {
-      D[j] = L * float(j + 1) / float(M);
+      const float d = L * float(j + 1) / float(M);
+      int hit = -1;
+      for (int q = 0; q < m_prev && hit < 0; ++q)
+        if (std::fabs(D_prev[q] - d) <= 1e-5f * L) hit = q;
+      if (hit >= 0) {
+        D[j] = D_prev[hit];
+        F[j] = F_prev[hit];
+        continue;
+      }
+      D[j] = d;
       F[j] = value(D[j]);
       ++out.evaluations;
     }
+    std::copy(D, D + M, D_prev);
+    std::copy(F, F + M, F_prev);
+    m_prev = M;
+  };
+  for (int pass = 0; pass < std::max(p.max_passes, 1); ++pass) {
+    evaluatePass();
     fitSecondOrder(phi0, D, F, M, &out.G1, &out.G2);
     int fail = -1;
     if (p.rho > 0)
@@ -189,11 +211,7 @@ VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitP
     L = next;
   }
   // Last pass failed: fit on the final length (the model is then the best available there).
-  for (int j = 0; j < M; ++j) {
-    D[j] = L * float(j + 1) / float(M);
-    F[j] = value(D[j]);
-    ++out.evaluations;
-  }
+  evaluatePass();
   fitSecondOrder(phi0, D, F, M, &out.G1, &out.G2);
   out.length = L;
   return out;

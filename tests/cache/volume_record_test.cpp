@@ -261,5 +261,37 @@ TEST(VolumeRecord, MediumVariationCutsAxis) {
   EXPECT_GT(f.length, 0.4f);
 }
 
+// A shortened axis's refit takes the previous pass's values where its points coincide (the new
+// length is one of them): no distance is evaluated twice, and the fit is the one of fresh values.
+TEST(VolumeRecord, RefitReusesThePreviousPassesCoincidentPoints) {
+  VolumeFitParams fp;
+  fp.rho = 0.05f;
+  fp.samples = 6;
+  fp.medium_variation = 0;
+  auto phi = [](float D) { return Spectrum(1.0f + (D > 1.5f ? 4.0f * (D - 1.5f) * (D - 1.5f) * (D - 1.5f) : 0.0f)); };
+  std::vector<float> calls;
+  const VolumeAxisFit f = fitVolumeAxis(
+      Spectrum(1.0f), 6.0f, fp,
+      [&](float D) {
+        calls.push_back(D);
+        return phi(D);
+      },
+      [](float) { return 1.0f; });
+  ASSERT_TRUE(f.cut_light);
+  EXPECT_LT(f.length, 6.0f);
+  EXPECT_EQ(f.evaluations, int(calls.size()));
+  for (size_t i = 0; i < calls.size(); ++i)
+    for (size_t j = 0; j < i; ++j) EXPECT_GT(std::fabs(calls[i] - calls[j]), 1e-4f) << calls[i] << " twice";
+  float D[6];
+  Spectrum F[6], G1, G2;
+  for (int j = 0; j < 6; ++j) {
+    D[j] = f.length * float(j + 1) / 6.0f;
+    F[j] = phi(D[j]);
+  }
+  fitSecondOrder(Spectrum(1.0f), D, F, 6, &G1, &G2);
+  EXPECT_NEAR(f.G1[0], G1[0], 1e-4f * (std::fabs(G1[0]) + 1e-3f));
+  EXPECT_NEAR(f.G2[0], G2[0], 1e-4f * (std::fabs(G2[0]) + 1e-3f));
+}
+
 }  // namespace
 }  // namespace smokevis
