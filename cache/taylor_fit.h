@@ -9,7 +9,7 @@
 //          1 / Y(F_j)^2 (relative error, Y = photometric value), per band with a shared 2x2 system
 //   rho    the axis is cut at the last sample before the first j with
 //          |Y(Etilde(D_j)) - Y(F_j)| / Y(F_j) > rho (at the first sample if j = 1), and the model
-//          is refitted on M new samples over the shorter axis and tested again, until every sample
+//          is refitted on M samples over the shorter axis and tested again, until every sample
 //          passes (at most `max_iterations` rounds; never below `min_length`). The kept model is
 //          thus checked at M points spread over its whole final length.
 // [choice] least squares over the axis rather than the analytic derivatives at D = 0: exact
@@ -45,25 +45,57 @@ inline Spectrum taylorValue(const Spectrum& E0, const Spectrum& G1, const Spectr
   return E0 + G1 * D + G2 * (0.5f * D * D);
 }
 
+// One pass's samples D_j = L (j + 1) / M, F_j = value(D_j), j < M, keeping the previous pass's:
+// where a point coincides with one of them its value is taken from it, at its D (value() is
+// deterministic, so the fit is the same). A pass shortened to the previous pass's D_{f-1} (f: its
+// first point failing the rho test) shares gcd(f, M) of its M points with it (1 for f = 0);
+// "coincides" is within 1e-5 L, as the two computations of D round differently.
+struct AxisPassSamples {
+  static constexpr int kMax = 32;
+  float D[kMax];
+  Spectrum F[kMax];
+  int m = 0;
+  template <class ValueFn>
+  void evaluate(float L, int M, ValueFn&& value, int* evaluations) {
+    float D1[kMax];
+    Spectrum F1[kMax];
+    for (int j = 0; j < M; ++j) {
+      const float d = L * float(j + 1) / float(M);
+      int hit = -1;
+      for (int q = 0; q < m && hit < 0; ++q)
+        if (std::fabs(D[q] - d) <= 1e-5f * L) hit = q;
+      if (hit >= 0) {
+        D1[j] = D[hit];
+        F1[j] = F[hit];
+      } else {
+        D1[j] = d;
+        F1[j] = value(d);
+        ++*evaluations;
+      }
+    }
+    std::copy(D1, D1 + M, D);
+    std::copy(F1, F1 + M, F);
+    m = M;
+  }
+};
+
 // value(D) -> Spectrum: the reference (e.g. equivalent sources with visibility) at distance D.
 template <class ValueFn>
 TaylorFit fitAxisWithRhoTest(const Spectrum& E0, float length, const RhoTestParams& p, ValueFn&& value) {
-  constexpr int kMax = 32;
+  constexpr int kMax = AxisPassSamples::kMax;
   const int M = std::min(std::max(p.samples, 2), kMax);
   const bool test = p.rho > 0 && p.rho < 1e30f;
   const double y0 = photometric(E0);
-  float D[kMax], w[kMax];
+  float w[kMax];
   double Y[kMax];
-  Spectrum F[kMax];
+  AxisPassSamples pass;
+  const float* D = pass.D;
+  const Spectrum* F = pass.F;
   TaylorFit out;
   float L = std::max(length, p.min_length);
   for (int it = 0;; ++it) {
-    for (int j = 0; j < M; ++j) {
-      D[j] = L * float(j + 1) / float(M);
-      F[j] = value(D[j]);
-      ++out.evaluations;
-      Y[j] = photometric(F[j]);
-    }
+    pass.evaluate(L, M, value, &out.evaluations);
+    for (int j = 0; j < M; ++j) Y[j] = photometric(F[j]);
     // Weights 1/Y^2 normalised by Y(E0)^2, or, for a black record (E0 = 0: a surface in dense
     // smoke or in shadow), by the largest sample's; 1/Y^2 alone overflowed the float to inf when
     // the samples were black too (Y floored at 1e-30) and made G1 NaN (FDS corridor: 114 records).

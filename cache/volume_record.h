@@ -34,6 +34,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cache/taylor_fit.h"  // AxisPassSamples
 #include "core/spectrum.h"
 #include "core/vecmath.h"
 
@@ -139,8 +140,7 @@ void fitSecondOrder(const Spectrum& phi0, const float* D, const Spectrum* F, int
 template <class ValueFn, class SigmaFn>
 VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitParams& p, ValueFn&& value,
                             SigmaFn&& sigma) {
-  constexpr int kMax = 32;
-  const int M = std::min(std::max(p.samples, 2), kMax);
+  const int M = std::min(std::max(p.samples, 2), AxisPassSamples::kMax);
   VolumeAxisFit out;
   float L = std::max(length, p.min_length);
   if (p.medium_variation > 0) {
@@ -157,34 +157,10 @@ VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitP
     }
   }
   const double y0 = photometric(phi0);
-  float D[kMax];
-  Spectrum F[kMax];
-  int m_prev = 0;  // the previous pass's evaluations (D, F), kept for the next pass
-  float D_prev[kMax];
-  Spectrum F_prev[kMax];
-  // A pass's points D_j = L (j + 1) / M; where one coincides with a point of the previous pass its
-  // value is taken from that pass, at that pass's D (value() is deterministic: the same fit). The
-  // shortened L is the previous pass's D_{f-1} (f: its first failing point), so gcd(f, M) of the
-  // points coincide (1 for f = 0); "coincide" is within 1e-5 L, as the two Ds round differently.
-  auto evaluatePass = [&] {
-    for (int j = 0; j < M; ++j) {
-      const float d = L * float(j + 1) / float(M);
-      int hit = -1;
-      for (int q = 0; q < m_prev && hit < 0; ++q)
-        if (std::fabs(D_prev[q] - d) <= 1e-5f * L) hit = q;
-      if (hit >= 0) {
-        D[j] = D_prev[hit];
-        F[j] = F_prev[hit];
-        continue;
-      }
-      D[j] = d;
-      F[j] = value(D[j]);
-      ++out.evaluations;
-    }
-    std::copy(D, D + M, D_prev);
-    std::copy(F, F + M, F_prev);
-    m_prev = M;
-  };
+  AxisPassSamples samples;  // the previous pass's values are kept (cache/taylor_fit.h)
+  const float* D = samples.D;
+  const Spectrum* F = samples.F;
+  auto evaluatePass = [&] { samples.evaluate(L, M, value, &out.evaluations); };
   for (int pass = 0; pass < std::max(p.max_passes, 1); ++pass) {
     evaluatePass();
     fitSecondOrder(phi0, D, F, M, &out.G1, &out.G2);

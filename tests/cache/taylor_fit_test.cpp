@@ -141,3 +141,47 @@ TEST(TaylorFit, BlackRecordGetsFiniteGradients) {
   EXPECT_TRUE(lit.cut);
   EXPECT_LE(lit.length, 0.5f);
 }
+
+// A pass over a shortened axis takes the previous pass's values where its points coincide:
+// gcd(f, M) of them when the new length is the previous pass's f-th point.
+TEST(TaylorFit, APassReusesThePreviousPassesCoincidentPoints) {
+  int evaluations = 0;
+  std::vector<float> calls;
+  auto value = [&](float D) {
+    calls.push_back(D);
+    return Spectrum(1.0f + D);
+  };
+  AxisPassSamples s;
+  s.evaluate(6.0f, 6, value, &evaluations);  // D = 1 .. 6
+  EXPECT_EQ(evaluations, 6);
+  s.evaluate(3.0f, 6, value, &evaluations);  // D = 0.5 .. 3: 1, 2, 3 known (3 is the 3rd point: gcd 3)
+  EXPECT_EQ(evaluations, 9);
+  s.evaluate(2.0f, 6, value, &evaluations);  // D = 1/3 .. 2: 1, 2 known (2 is the 4th point: gcd 2)
+  EXPECT_EQ(evaluations, 13);
+  EXPECT_EQ(int(calls.size()), evaluations);
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_NEAR(s.D[j], 2.0f * float(j + 1) / 6.0f, 1e-5f);
+    EXPECT_NEAR(s.F[j][0], 1.0f + s.D[j], 1e-6f) << "each value belongs to its own point";
+  }
+}
+
+// The rho test's refits evaluate no distance twice, and keep the model a fresh fit would give.
+TEST(TaylorFit, RefitsEvaluateNoDistanceTwice) {
+  RhoTestParams p;
+  p.rho = 0.05f;
+  p.samples = 6;
+  auto phi = [](float D) { return Spectrum(1.0f + (D > 0.25f ? 8.0f * (D - 0.25f) * (D - 0.25f) * (D - 0.25f) : 0.0f)); };
+  std::vector<float> calls;
+  const TaylorFit f = fitAxisWithRhoTest(Spectrum(1.0f), 1.0f, p, [&](float D) {
+    calls.push_back(D);
+    return phi(D);
+  });
+  ASSERT_TRUE(f.cut);
+  EXPECT_EQ(f.evaluations, int(calls.size()));
+  for (size_t i = 0; i < calls.size(); ++i)
+    for (size_t j = 0; j < i; ++j) EXPECT_GT(std::fabs(calls[i] - calls[j]), 1e-5f) << calls[i] << " twice";
+  const TaylorFit fresh = fitAxisWithRhoTest(Spectrum(1.0f), f.length, p, phi);
+  EXPECT_FALSE(fresh.cut) << "the kept length passes the test";
+  EXPECT_NEAR(f.G1[0], fresh.G1[0], 1e-4f * (std::fabs(fresh.G1[0]) + 1e-3f));
+  EXPECT_NEAR(f.G2[0], fresh.G2[0], 1e-4f * (std::fabs(fresh.G2[0]) + 1e-3f));
+}
