@@ -18,13 +18,14 @@
 //   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
-//                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N]
+//                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N] [--pt-spps 4,16,64]
 //                  [--render-repeats N]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
 // --methods: which of the cornell / spot / office rows to run, e.g. "pt,aric" for large images, where
-// HMDIC's fill at a = 0.1 takes many minutes; --time: the smoke's simulation time in seconds for
+// HMDIC's fill at a = 0.1 takes many minutes; --pt-spps: their pt rows' samples per pixel (default
+// 4,16,64,256,1024; fewer for large images); --time: the smoke's simulation time in seconds for
 // every render, RenderSettings::time, default 0 (scenes/smoke-corridor: keyframes at 0 / 60 / 120 s,
 // blended between); T != 0 is in the references' file names (..._t120.exr) and in the CSV's last
 // column, time_s; --ward-direct: extra MDIC / HMDIC rows at a = 0.25 with these light samples per
@@ -206,6 +207,7 @@ int main(int argc, char** argv) {
   int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
   std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot / office rows
+  std::string pt_spps = "4,16,64,256,1024";     // their pt rows
   std::string ward_direct;                      // extra MDIC / HMDIC rows at these light samples per pixel
   std::string ward_as = "0.6,0.4,0.25,0.15,0.1";  // Ward's accuracy a of the MDIC / HMDIC rows
   double zone_rmax = -1;  // < 0: from the scene size
@@ -224,6 +226,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--rhos")) rhos = argv[i + 1];
     if (!std::strcmp(argv[i], "--rmax")) zone_rmax = std::atof(argv[i + 1]);
     if (!std::strcmp(argv[i], "--methods")) methods = argv[i + 1];
+    if (!std::strcmp(argv[i], "--pt-spps")) pt_spps = argv[i + 1];
     if (!std::strcmp(argv[i], "--time")) time = float(std::atof(argv[i + 1]));
     if (!std::strcmp(argv[i], "--ward-direct")) ward_direct = argv[i + 1];
     if (!std::strcmp(argv[i], "--ward-a")) ward_as = argv[i + 1];
@@ -482,7 +485,7 @@ int main(int argc, char** argv) {
       return std::find(method_list.begin(), method_list.end(), m) != method_list.end();
     };
     if (wanted("pt"))
-      for (int spp : {4, 16, 64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
+      for (double spp : numbers(pt_spps)) run("pt", "spp=" + std::to_string(int(spp)), int(spp), CacheParams{});
     for (double rho : {0.4, 0.2, 0.1, 0.05, 0.02}) {
       if (!wanted("aric")) break;
       CacheParams p;
