@@ -102,6 +102,11 @@ constexpr float kNearFieldSpacing = 1.0f;
 // surface and volume hits) each carry a fraction of a percent of the fluence.
 constexpr float kFrozenTauShare = 0.05f;
 
+// [choice] docs/method.md "Placement": the probe's transmittance to its light samples is marched
+// in steps of 2 voxels, not half a voxel. The probe only ranks a fill ray's steps (and is floored);
+// its marches were most of the volume fill at one fill ray per pixel.
+constexpr float kProbeStepVoxels = 2.0f;
+
 struct SourceSet {
   std::vector<EqSource> src;
   Spectrum frozen{0.0f};  // volume-indirect fluence held at its value at x_R (see computeRecord)
@@ -793,7 +798,7 @@ Spectrum VolumeCache::probe(const Vec3& p, TrackingRng& rng, uint64_t* rays) con
       continue;
     ++*rays;
     if (!tracer_.visible(p, ls.target)) continue;
-    acc += ls.E * tauDet(scene_.media, p, ls.target, params_.time);
+    acc += ls.E * exp(opticalDepth(scene_.media, p, ls.target, params_.time, kProbeStepVoxels) * -1.0f);
   }
   return acc / float(n);
 }

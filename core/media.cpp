@@ -615,7 +615,7 @@ bool MajorantIterator::next(MajorantSegment* seg) {
 
 // ---------------------------------------------------------------------------------------------
 // Transport
-Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, float time) {
+Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, float time, float step_voxels) {
   Spectrum tau(0.0f);
   const float len = distance(a, b);
   if (!(len > 0)) return tau;
@@ -630,7 +630,7 @@ Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, floa
       sum *= m.homogeneousExtinction();
     } else {
       DensityLookup lookup(m, time);
-      const float h = 0.5f * m.voxelSize();
+      const float h = std::max(step_voxels, 1e-3f) * m.voxelSize();
       for (int i = 0; i < n; ++i) {
         const float L = t1[i] - t0[i];
         const int steps = std::max(1, int(std::ceil(L / h)));

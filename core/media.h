@@ -268,9 +268,10 @@ class MajorantIterator {
 };
 
 // Optical depth integral of sigma_t(lambda) along the segment a -> b at time t, deterministic
-// (exact for homogeneous media, midpoint quadrature with steps of half a voxel for grids).
-// Path-averaged extinction (FDSVisMap, Jin) is opticalDepth / |b - a|.
-Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, float time);
+// (exact for homogeneous media, midpoint quadrature with steps of `step_voxels` voxels for grids,
+// half a voxel by default; coarser steps for estimates that only rank, as the volume cache's
+// placement probe). Path-averaged extinction (FDSVisMap, Jin) is opticalDepth / |b - a|.
+Spectrum opticalDepth(const MediaList& media, const Vec3& a, const Vec3& b, float time, float step_voxels = 0.5f);
 
 // Unbiased transmittance estimate exp(-integral sigma_t) along a -> b at time t: analytic for
 // homogeneous media, ratio tracking (Cramer 1978; Novak et al. 2014) against the majorant grid

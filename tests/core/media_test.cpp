@@ -225,6 +225,28 @@ TEST(Medium, EmptyAndExtremeDensitiesStayFinite) {
   }
 }
 
+// opticalDepth's step in voxels (the volume cache's placement probe marches in 2-voxel steps): on a
+// linear field any step is exact; on a smooth one 2-voxel steps stay within 1 % of the default
+// half-voxel march.
+TEST(Medium, CoarserOpticalDepthStepsStayCloseOnSmoothFields) {
+  auto ramp = makeGrid(20, 4, 4, 0.1, {0, 0, 0}, [](const openvdb::Vec3d& p) { return float(5 * p.x()); });
+  auto m = Medium::heterogeneous("ramp", DensityQuantity::Extinction);
+  m->addKeyframe(kf(ramp, 0));
+  const Vec3 a{0.05f, 0.2f, 0.2f}, b{1.95f, 0.2f, 0.2f};
+  const double tau_ref = 2.5 * (1.95 * 1.95 - 0.05 * 0.05);
+  for (float step : {0.5f, 2.0f, 4.0f}) EXPECT_NEAR(opticalDepth({m}, a, b, 0, step)[0], tau_ref, 1e-3 * tau_ref) << step;
+  auto f = [](const openvdb::Vec3d& p) { return float(1.0 + 0.5 * std::sin(3 * p.x()) * std::cos(2 * p.y()) + 0.5 * p.z()); };
+  auto smooth = Medium::heterogeneous("smooth", DensityQuantity::Extinction);
+  smooth->addKeyframe(kf(makeGrid(40, 20, 20, 0.1, {0, 0, 0}, f), 0));
+  TrackingRng rng(5);
+  for (int i = 0; i < 200; ++i) {
+    const Vec3 p0{3.9f * rng.uniform(), 1.9f * rng.uniform(), 1.9f * rng.uniform()};
+    const Vec3 p1{3.9f * rng.uniform(), 1.9f * rng.uniform(), 1.9f * rng.uniform()};
+    const float fine = opticalDepth({smooth}, p0, p1, 0)[0];
+    EXPECT_NEAR(opticalDepth({smooth}, p0, p1, 0, 2.0f)[0], fine, 0.01f * fine + 1e-5f) << i;
+  }
+}
+
 // DensityLookup reads keyframes from dense copies of their voxels (core/media.cpp): the tree's own
 // trilinear samples, exactly, also near and beyond the grid's border and across a non-zero tile;
 // opticalDepth's index-space march gives the midpoint sum of those samples to float rounding.
