@@ -54,8 +54,11 @@ std::vector<VisibilityRow> studyRows() {
   return rows;
 }
 
+// One folder per test: ctest runs the tests of this file in parallel processes, and a shared
+// folder was removed by one test while another wrote into it.
 fs::path makeFolder() {
-  const fs::path d = fs::temp_directory_path() / "smokevis_report_test";
+  const fs::path d = fs::temp_directory_path() /
+                     ("smokevis_report_test_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
   fs::remove_all(d);
   fs::create_directories(d / "frames");
   for (int ti = 0; ti <= 6; ++ti) {
