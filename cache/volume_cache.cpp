@@ -7,6 +7,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include "cache/cache_common.h"  // cameraSampleRay
 #include "cache/record_sampling.h"  // kAxisHarmonicCap
 #include "core/sampler.h"
 #include "core/tile_renderer.h"
@@ -37,9 +38,11 @@ Vec3 uniformSphere(float u1, float u2) {
   return {r * std::cos(phi), r * std::sin(phi), z};
 }
 
-Spectrum tauDet(const MediaList& media, const Vec3& a, const Vec3& b, float time) {
+// Transmittance exp(−∫σ_t) from a to b by a deterministic march (core/media.h opticalDepth); the
+// step is in voxels of each medium's grid.
+Spectrum tauDet(const MediaList& media, const Vec3& a, const Vec3& b, float time, float step_voxels = 0.5f) {
   if (media.empty()) return Spectrum(1.0f);
-  return exp(opticalDepth(media, a, b, time) * -1.0f);
+  return exp(opticalDepth(media, a, b, time, step_voxels) * -1.0f);
 }
 
 // Unit normal of the emitting triangle of area light `l` nearest to point y (on the light).
@@ -691,6 +694,8 @@ void VolumeCache::insert(VolumeRecord r, uint64_t key) {
   keys_.push_back(key);
   const Bounds3 b = r.bounds();
   boxes_.push_back(b);
+  const float reach = r.spherical ? r.len[0] : r.maxLength();
+  reach_.push_back({r.p, reach * reach});
   index_.insert(r.id, grownBox(b, r.p, kIndexGrow));
   phi_lum_sum_ += luminanceOf(r.phi);
   records_.push_back(r);
@@ -728,8 +733,11 @@ bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, 
                               bool* relaxed_used) const {
   float wsum = 0;
   Spectrum acc(0.0f);
+  // The zone lies within the record's largest axis length of x_R (|RP'| <= max d_k, as the unit
+  // direction's c sums to >= 1): a sphere test rejects most candidates before the zone test.
   for (uint32_t i : cand) {
-    if (!boxes_[i].contains(p)) continue;
+    const Vec3 d = p - reach_[i].p;
+    if (dot(d, d) >= reach_[i].r2 || !boxes_[i].contains(p)) continue;
     float w;
     Spectrum wv;
     if (volumeContribution(records_[i], p, &w, &wv)) {
@@ -745,16 +753,18 @@ bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, 
   // Second try ([choice], as the surface cache's zone_scale): zones grown x2; the value is the
   // record's model at the zone boundary in P's direction (continuous with the zone, no quadratic
   // extrapolation beyond the fitted length).
+  // With s = |RP|/|RP'| (zoneFraction), P is inside the grown zone iff s < 2, w = 2/s - 1.
   for (uint32_t i : cand) {
     const VolumeRecord& R = records_[i];
-    const VolumeZoneLocation loc = locate(R, R.p + (p - R.p) * 0.5f);
-    if (!loc.inside()) continue;
-    const float w = (loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f) * R.fade;
-    const Vec3 d = p - R.p;
+    const Vec3 d = p - reach_[i].p;
+    if (dot(d, d) >= 4.0f * reach_[i].r2) continue;
+    const VolumeZoneFraction f = zoneFraction(R, d);
+    if (!(f.s < 2.0f)) continue;
+    const float w = (f.s * kVolumeMaxWeight <= 2.0f ? kVolumeMaxWeight : 2.0f / f.s - 1.0f) * R.fade;
     const float r = length(d);
-    const float rb = std::min(r, 0.999f * loc.rpp);
+    const float rb = f.s > 0 ? std::min(r, 0.999f * (r / f.s)) : 0.0f;
     wsum += w;
-    acc += volumeExtrapolate(R, r > 0 ? R.p + d * (rb / r) : R.p) * w;
+    acc += volumeModelAt(R, f, rb) * w;
   }
   if (!(wsum > 0)) return false;
   *phi = acc / wsum;
@@ -798,7 +808,7 @@ Spectrum VolumeCache::probe(const Vec3& p, TrackingRng& rng, uint64_t* rays) con
       continue;
     ++*rays;
     if (!tracer_.visible(p, ls.target)) continue;
-    acc += ls.E * exp(opticalDepth(scene_.media, p, ls.target, params_.time, kProbeStepVoxels) * -1.0f);
+    acc += ls.E * tauDet(scene_.media, p, ls.target, params_.time, kProbeStepVoxels);
   }
   return acc / float(n);
 }
@@ -1026,14 +1036,17 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
     return L + rho * E * kInvPi;
   };
   // The tile loop of the other renders (core/tile_renderer.h): the same samples per pixel whatever
-  // the thread count, and edge samples where camera rays end on an emitter. The sample's numbers
-  // come from its own stream (pixel, sample index), not from the loop's sampler.
+  // the thread count, and edge samples where camera rays end on an emitter. The camera ray and the
+  // march's jitter come from the pixel's low-discrepancy sequence (cameraSampleRay, as the surface
+  // caches and pt), so a pixel's samples are stratified over its area (what an emitter's outline
+  // needs) and over the march step; the default surface term's numbers from the sample's own stream.
   const Camera::RayBasis basis = camera.rayBasis();
-  auto sample = [&](int x, int y, int s, Sampler&, TileCounters& tc, Spectrum* out) {
+  auto sample = [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
     uint64_t& r = tc.rays;
     uint64_t relaxed_n = 0, points_n = 0;
     TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
-    const Ray ray = camera.generateRay(basis, float(x) + rng.uniform(), float(y) + rng.uniform());
+    const Ray ray = cameraSampleRay(camera, basis, sampler, x, y, s, settings.spp);
+    const float jitter = sampler.get1D();
     SurfaceHit h;
     ++r;
     const bool hit = tracer_.intersect(ray, &h);
@@ -1045,7 +1058,6 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
       const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1, 2.0f);
       const int n = std::clamp(int(std::ceil((seg.t1 - seg.t0) / step)), 4, 1024);
       const float dt = (seg.t1 - seg.t0) / float(n);
-      const float jitter = rng.uniform();
       for (int j = 0; j < n; ++j) {
         const Vec3 p = ray.at(seg.t0 + (float(j) + jitter) * dt);
         Spectrum ss, stt;

@@ -166,7 +166,7 @@ class VolumeCache {
   void coefficients(const Vec3& p, Spectrum* sigma_s, Spectrum* sigma_t) const;
   size_t memoryBytes() const {
     return records_.capacity() * VolumeRecord::bytes() + keys_.capacity() * sizeof(uint64_t) +
-           boxes_.capacity() * sizeof(Bounds3) + index_.memoryBytes();
+           boxes_.capacity() * sizeof(Bounds3) + reach_.capacity() * sizeof(Reach) + index_.memoryBytes();
   }
 
  private:
@@ -191,6 +191,13 @@ class VolumeCache {
   std::vector<uint64_t> keys_;   // each record's stream key (recordKey)
   RecordMaker maker_;
   std::vector<Bounds3> boxes_;   // each record's zone box (exact)
+  // Each record's x_R and (max axis length)^2, packed for the render's lookups: the zone lies
+  // within that ball.
+  struct Reach {
+    Vec3 p;
+    float r2;
+  };
+  std::vector<Reach> reach_;
   // Octree over the zone boxes grown x kIndexGrow around x_R (the render's relaxed second try), so
   // point and ray-segment queries do not scan every record.
   RecordIndex index_;

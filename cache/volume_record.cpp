@@ -156,25 +156,59 @@ VolumeZoneLocation locate(const VolumeRecord& R, const Vec3& P) {
 }
 
 static Spectrum extrapolateAt(const VolumeRecord& R, const VolumeZoneLocation& loc) {
-  const float D = loc.rp, h = 0.5f * D * D;
+  VolumeZoneFraction f;
+  for (int i = 0; i < 3; ++i) {
+    f.k[i] = loc.k[i];
+    f.b[i] = loc.b[i];
+  }
+  return volumeModelAt(R, f, loc.rp);
+}
+
+Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) { return extrapolateAt(R, locate(R, P)); }
+
+VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d) {
+  VolumeZoneFraction f;
+  if (d.x == 0 && d.y == 0 && d.z == 0) {
+    const int* k = volumeTriangleCorners(volumeTriangleOf(Vec3(1, 0, 0)));
+    for (int i = 0; i < 3; ++i) f.k[i] = k[i];
+    return f;
+  }
+  const int tri = volumeTriangleOf(d);  // signs and |.| comparisons: the same for d and d / |d|
+  const int* k = volumeTriangleCorners(tri);
+  float c[3];
+  volumeTriangleCoords(tri, d, c);
+  float s = 0;
+  for (int i = 0; i < 3; ++i) {
+    f.k[i] = k[i];
+    c[i] = std::max(c[i], 0.0f) / R.len[k[i]];  // rounding can give -1e-8 on an edge
+    s += c[i];
+  }
+  const float inv = 1.0f / s;
+  for (int i = 0; i < 3; ++i) f.b[i] = c[i] * inv;
+  f.s = R.spherical ? length(d) / R.len[0] : s;
+  return f;
+}
+
+Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float D) {
+  const float h = 0.5f * D * D;
   Spectrum v(0.0f);
   for (int i = 0; i < 3; ++i) {
-    const int k = loc.k[i];
-    const float b = loc.b[i];
+    const int k = f.k[i];
+    const float b = f.b[i];
     for (int w = 0; w < kSpectrumBands; ++w) v.v[w] += b * (R.phi.v[w] + R.G1[k].v[w] * D + R.G2[k].v[w] * h);
   }
   return clampZero(v);
 }
 
-Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) { return extrapolateAt(R, locate(R, P)); }
-
 bool volumeContribution(const VolumeRecord& R, const Vec3& P, float* weight, Spectrum* weighted_value) {
-  const VolumeZoneLocation loc = locate(R, P);
-  if (!loc.inside()) return false;
-  const float w = (loc.rp * kVolumeMaxWeight <= loc.rpp ? kVolumeMaxWeight : loc.rpp / loc.rp - 1.0f) * R.fade;
+  // w = |RP'|/|RP| - 1 = 1/s - 1 (capped), from the zone fraction: no |RP| unless P is inside.
+  const Vec3 d = P - R.p;
+  const VolumeZoneFraction f = zoneFraction(R, d);
+  if (!(f.s < 1.0f)) return false;
+  const float w = (f.s * kVolumeMaxWeight <= 1.0f ? kVolumeMaxWeight : 1.0f / f.s - 1.0f) * R.fade;
   if (!(w > 0)) return false;
   *weight = w;
-  *weighted_value = extrapolateAt(R, loc) * w;
+  *weighted_value = volumeModelAt(R, f, length(d)) * w;
   return true;
 }
 

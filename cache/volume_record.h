@@ -102,6 +102,21 @@ VolumeZoneLocation locate(const VolumeRecord& R, const Vec3& P);
 // The record's extrapolated fluence at P, clamped >= 0 per band (no zone test).
 Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P);
 
+// P's place in R's zone without |RP| (the render's lookup, docs/method.md "Volume render"):
+//   s = |RP| / |RP'|  (< 1 inside),  the triangle's corner axes k and P's barycentrics b.
+// Computed from d = P - x_R directly: c = diag(1/d_k) A^-1 d is |RP| times the unit direction's c,
+// so s = c1 + c2 + c3 and b = c / s. This needs no square root and no normalisation, which makes
+// rejecting a record cheap. Spherical records: s = |d| / radius. d = 0: s = 0, the +x triangle.
+struct VolumeZoneFraction {
+  int k[3] = {0, 0, 0};
+  float b[3] = {1, 0, 0};
+  float s = 0;
+};
+VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d);
+// The record's model at distance D from x_R along the direction of f, clamped >= 0 per band:
+// sum_k b_k (phi + G1_k D + G2_k D^2 / 2).
+Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float D);
+
 constexpr float kVolumeMaxWeight = 1e6f;
 // Weight w = |RP'|/|RP| - 1 (capped at kVolumeMaxWeight) and w * phi_R(P); false if P is outside.
 bool volumeContribution(const VolumeRecord& R, const Vec3& P, float* weight, Spectrum* weighted_value);
@@ -160,9 +175,8 @@ VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitP
   AxisPassSamples samples;  // the previous pass's values are kept (cache/taylor_fit.h)
   const float* D = samples.D;
   const Spectrum* F = samples.F;
-  auto evaluatePass = [&] { samples.evaluate(L, M, value, &out.evaluations); };
   for (int pass = 0; pass < std::max(p.max_passes, 1); ++pass) {
-    evaluatePass();
+    samples.evaluate(L, M, value, &out.evaluations);
     fitSecondOrder(phi0, D, F, M, &out.G1, &out.G2);
     int fail = -1;
     if (p.rho > 0)
@@ -187,7 +201,7 @@ VolumeAxisFit fitVolumeAxis(const Spectrum& phi0, float length, const VolumeFitP
     L = next;
   }
   // Last pass failed: fit on the final length (the model is then the best available there).
-  evaluatePass();
+  samples.evaluate(L, M, value, &out.evaluations);
   fitSecondOrder(phi0, D, F, M, &out.G1, &out.G2);
   out.length = L;
   return out;

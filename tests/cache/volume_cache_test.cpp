@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -28,6 +29,24 @@ VolumeCacheParams fastParams() {
   return p;
 }
 
+// mediumRoomBlack's room (extinction 0.45, the given albedo) with a 2000 cd/m^2 quad
+// [x0, x1] x [y0, y1] on the wall z = 0, facing the camera.
+Scene roomWithLuminaire(int res, float albedo, float x0, float y0, float x1, float y1) {
+  Scene sc = testing::mediumRoomBlack(res, 0.45f, albedo);
+  testing::addAreaLightQuad(sc, {x0, y0, 0.001f}, {x1, y0, 0.001f}, {x1, y1, 0.001f}, {x0, y1, 0.001f}, 2000.0,
+                            sc.materials.size() - 1);  // normal +z
+  return sc;
+}
+
+// The volumetric path tracer's image at spp samples per pixel (seed 99, 2 threads).
+Image pathTracedReference(const Scene& sc, const RayTracer& tracer, int spp) {
+  RenderSettings rs;
+  rs.spp = spp;
+  rs.seed = 99;
+  rs.threads = 2;
+  RenderStats rst;
+  return renderVolumePathTraced(sc, tracer, sc.camera, rs, &rst);
+}
 
 TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
   Scene sc = testing::mediumRoomBlack(16, 0.45f, 0.5f, 0.5f);
@@ -138,16 +157,9 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
 // fall to less than half, and pixels away from the luminaire must not change at all (same records,
 // same samples).
 TEST(VolumeCache, EdgeSamplesResolveALuminaireSeenThroughHaze) {
-  Scene sc = testing::mediumRoomBlack(24);
-  testing::addAreaLightQuad(sc, {0.6f, 1.0f, 0.001f}, {1.4f, 1.0f, 0.001f}, {1.4f, 1.6f, 0.001f},
-                            {0.6f, 1.6f, 0.001f}, 2000.0, sc.materials.size() - 1);  // normal +z
+  const Scene sc = roomWithLuminaire(24, 0.5f, 0.6f, 1.0f, 1.4f, 1.6f);
   RayTracer tracer(sc);
-  RenderSettings ref_rs;
-  ref_rs.spp = 4096;
-  ref_rs.seed = 99;
-  ref_rs.threads = 2;
-  RenderStats rst;
-  const Image ref = renderVolumePathTraced(sc, tracer, sc.camera, ref_rs, &rst);
+  const Image ref = pathTracedReference(sc, tracer, 4096);
   VolumeCacheParams p = fastParams();
   p.record_samples = 256;
   VolumeCache cache(sc, tracer, p);
@@ -176,6 +188,39 @@ TEST(VolumeCache, EdgeSamplesResolveALuminaireSeenThroughHaze) {
       for (int b = 0; b < kSpectrumBands; ++b) ASSERT_EQ(plain.pixels[i][b], edged.pixels[i][b]) << i;
     }
   EXPECT_GT(far, 400);  // most of the 576 pixels
+}
+
+// A luminaire's outline seen through an absorbing medium (albedo 0: no records, the pixel is the
+// covered share of the quad times L_e T): the cache render's samples of a pixel are stratified over
+// its area as pt's are (the pixel's low-discrepancy sequence), so 64 edge samples give the covered
+// share to about 1/64 of L_e. Independent uniform positions would err by sqrt(p(1-p)/64), ~0.05.
+TEST(VolumeCache, EdgePixelSamplesAreStratifiedOverThePixel) {
+  const Scene sc = roomWithLuminaire(48, 0.0f, 0.63f, 1.07f, 1.41f, 1.61f);
+  RayTracer tracer(sc);
+  const Image ref = pathTracedReference(sc, tracer, 4096);
+  VolumeCache cache(sc, tracer, fastParams());
+  tbb::task_arena arena(2);
+  VolumeCacheStats st;
+  cache.fill(sc.camera, arena, &st);
+  EXPECT_EQ(cache.records().size(), 0u);
+  RenderSettings rs;
+  rs.spp = 4;
+  rs.edge_spp = 64;
+  const Image img = cache.render(sc.camera, rs, arena, {}, &st);
+  ASSERT_GT(st.render_edge_pixels, 0u);
+  const std::vector<float> y = luminanceOf(img), yr = luminanceOf(ref);
+  const float full = *std::max_element(yr.begin(), yr.end());
+  double se = 0;
+  int n = 0;
+  for (size_t i = 0; i < y.size(); ++i)
+    if (yr[i] > 0.05f * full && yr[i] < 0.95f * full) {  // pixels the outline crosses
+      se += double(y[i] - yr[i]) * double(y[i] - yr[i]);
+      ++n;
+    }
+  ASSERT_GT(n, 20);
+  const double rms = std::sqrt(se / n) / full;
+  std::printf("%d outline pixels, RMS error %.4f of L_e T\n", n, rms);
+  EXPECT_LT(rms, 0.025);
 }
 
 // `--method aric` with CacheParams::volume_zone (what `--volume-zone` and a study's

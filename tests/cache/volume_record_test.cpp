@@ -138,6 +138,55 @@ TEST(VolumeRecord, BoundaryPointInsideTestAndWeight) {
   }
 }
 
+// The render's lookup (zoneFraction: no |RP| needed to reject) agrees with the zone location:
+// s = |RP| / |RP'|, the same corner axes and barycentrics, the weight |RP'|/|RP| - 1 and the model;
+// |RP'| never exceeds the largest axis length (the render's ball test before the zone test).
+TEST(VolumeRecord, ZoneFractionAgreesWithTheZoneLocation) {
+  std::mt19937 g(17);
+  std::uniform_real_distribution<float> U(0.2f, 3.0f), S(0.05f, 1.6f);
+  for (int rec = 0; rec < 40; ++rec) {
+    VolumeRecord R;
+    R.p = Vec3(U(g), -U(g), U(g));
+    for (float& l : R.len) l = U(g);
+    R.spherical = rec % 4 == 3;
+    if (R.spherical)
+      for (float& l : R.len) l = R.len[0];
+    for (int b = 0; b < kSpectrumBands; ++b) R.phi[b] = 1.0f + 0.01f * float(b);
+    for (int k = 0; k < kVolumeAxes; ++k) {
+      R.G1[k] = Spectrum(0.1f * float(k % 5) - 0.2f);
+      R.G2[k] = Spectrum(0.05f * float(k % 3));
+    }
+    for (int i = 0; i < 300; ++i) {
+      const Vec3 d = randomDir(g) * S(g) * R.maxLength();
+      const VolumeZoneLocation loc = locate(R, R.p + d);
+      const VolumeZoneFraction f = zoneFraction(R, d);
+      EXPECT_NEAR(f.s, loc.rp / loc.rpp, 1e-5f * (1 + f.s));
+      EXPECT_LE(loc.rpp, R.maxLength() * 1.00001f);
+      for (int j = 0; j < 3; ++j) {
+        EXPECT_EQ(f.k[j], loc.k[j]);
+        EXPECT_NEAR(f.b[j], loc.b[j], 1e-5f);
+      }
+      float w;
+      Spectrum wv;
+      const bool in = volumeContribution(R, R.p + d, &w, &wv);
+      EXPECT_EQ(in, f.s < 1.0f) << f.s;
+      if (in && f.s < 0.999f) {
+        EXPECT_NEAR(w, loc.rpp / loc.rp - 1.0f, 1e-4f * (1 + w));
+        const Spectrum v = volumeExtrapolate(R, R.p + d);
+        for (int b = 0; b < kSpectrumBands; b += 10) EXPECT_NEAR(wv[b] / w, v[b], 1e-4f * (1 + v[b]));
+      }
+    }
+    // At x_R itself: the record's own value at the capped weight.
+    const VolumeZoneFraction f0 = zoneFraction(R, Vec3(0, 0, 0));
+    EXPECT_EQ(f0.s, 0.0f);
+    float w;
+    Spectrum wv;
+    ASSERT_TRUE(volumeContribution(R, R.p, &w, &wv));
+    EXPECT_EQ(w, kVolumeMaxWeight);
+    for (int b = 0; b < kSpectrumBands; ++b) EXPECT_NEAR(wv[b] / w, R.phi[b], 1e-6f);
+  }
+}
+
 TEST(VolumeRecord, SphericalBaseline) {
   VolumeRecord R;
   R.spherical = true;
