@@ -393,43 +393,6 @@ Spectrum VolumePathTracer::Li(Ray ray, TrackingRng& rng, bool first_emission, Fi
   return L;
 }
 
-Image renderVolumePathTraced(const Scene& scene, const RayTracer& tracer, const Camera& camera,
-                             const RenderSettings& settings, RenderStats* stats) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const VolumePathTracer vpt(scene, tracer, settings.time);
-  const int W = camera.width, H = camera.height, spp = std::max(1, settings.spp);
-  Image img(W, H);
-  std::atomic<uint64_t> rays{0}, rejected{0};
-  tbb::task_arena arena(settings.threads > 0 ? settings.threads : tbb::task_arena::automatic);
-  arena.execute([&] {
-    tbb::parallel_for(0, H, [&](int y) {
-      uint64_t r = 0, rej = 0;
-      for (int x = 0; x < W; ++x) {
-        std::array<double, kSpectrumBands> acc{};
-        for (int s = 0; s < spp; ++s) {
-          TrackingRng rng(hashCombine(hashCombine(settings.seed, Sampler::pixelStream(x, y)), uint64_t(s)), 7);
-          const Ray ray = camera.generateRay(float(x) + rng.uniform(), float(y) + rng.uniform());
-          const Spectrum L = vpt.Li(ray, rng, true, nullptr, &r);
-          if (!L.isFinite()) {
-            ++rej;
-            continue;
-          }
-          for (int b = 0; b < kSpectrumBands; ++b) acc[b] += L[b];
-        }
-        for (int b = 0; b < kSpectrumBands; ++b) img.at(x, y)[b] = float(acc[b] / spp);
-      }
-      rays += r;
-      rejected += rej;
-    });
-  });
-  if (stats) {
-    stats->rays = rays;
-    stats->nonfinite_rejected = rejected;
-    stats->wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  return img;
-}
-
 // ------------------------------------------------------------------------------------------------
 VolumeCache::VolumeCache(const Scene& scene, const RayTracer& tracer, const VolumeCacheParams& params)
     : scene_(scene), tracer_(tracer), params_(params), vpt_(scene, tracer, params.time) {

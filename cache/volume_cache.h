@@ -124,10 +124,6 @@ class VolumePathTracer {
   float time_;
 };
 
-// Reference images with the stopgap tracer (settings.spp per pixel, TBB tiles, deterministic).
-Image renderVolumePathTraced(const Scene& scene, const RayTracer& tracer, const Camera& camera,
-                             const RenderSettings& settings, RenderStats* stats);
-
 // Surface radiance towards the camera at a camera ray's first hit (x_s, unit normal n facing the
 // camera, wo towards the camera). The volume cache multiplies it by tau(x_e, x_s).
 using SurfaceTermFn = std::function<Spectrum(const SurfaceHit& hit, const Vec3& n, const Vec3& wo, TrackingRng& rng,

@@ -13,6 +13,7 @@
 #include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/geometry.h"
+#include "core/integrator.h"
 #include "volume_test_scenes.h"
 #include "../common/image_metrics.h"
 
@@ -38,14 +39,16 @@ Scene roomWithLuminaire(int res, float albedo, float x0, float y0, float x1, flo
   return sc;
 }
 
-// The volumetric path tracer's image at spp samples per pixel (seed 99, 2 threads).
+// The reference: `pt`'s image (core/integrator.h, the volumetric path tracer with the pixel's
+// low-discrepancy samples, what `smokevis render --method pt` runs) at spp samples per pixel
+// (seed 99, 2 threads).
 Image pathTracedReference(const Scene& sc, const RayTracer& tracer, int spp) {
   RenderSettings rs;
   rs.spp = spp;
   rs.seed = 99;
   rs.threads = 2;
   RenderStats rst;
-  return renderVolumePathTraced(sc, tracer, sc.camera, rs, &rst);
+  return renderPathTraced(sc, tracer, sc.camera, rs, &rst);
 }
 
 TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
@@ -119,11 +122,7 @@ TEST(VolumeCache, EmptyOrBlackMediumAddsNoRecords) {
 TEST(VolumeCache, ChiControlsRecordsAndError) {
   Scene sc = testing::mediumRoomBlack(12);
   RayTracer tracer(sc);
-  RenderSettings ref_rs;
-  ref_rs.spp = 16384;  // reference noise ~1% relRMSE (4096 spp: two seeds differ by 3.8%)
-  ref_rs.seed = 99;
-  RenderStats rst;
-  const Image ref = renderVolumePathTraced(sc, tracer, sc.camera, ref_rs, &rst);
+  const Image ref = pathTracedReference(sc, tracer, 16384);  // noise ~1% relRMSE
   size_t prev_records = 0;
   double prev_err = 1e30;
   for (float chi : {0.5f, 0.15f, 0.03f}) {
