@@ -57,6 +57,7 @@ struct AxisPassSamples {
   int m = 0;
   template <class ValueFn>
   void evaluate(float L, int M, ValueFn&& value, int* evaluations) {
+    M = std::clamp(M, 0, kMax);  // the callers' M is within; this bounds the copies for the compiler
     float D1[kMax];
     Spectrum F1[kMax];
     for (int j = 0; j < M; ++j) {
