@@ -403,6 +403,20 @@ VolumeCache::VolumeCache(const Scene& scene, const RayTracer& tracer, const Volu
   extent_ = std::max({d.x, d.y, d.z, 1e-3f});
   rmin_ = params.rmin > 0 ? params.rmin : 0.005f * extent_;
   rmax_ = params.rmax > 0 ? params.rmax : 0.32f * extent_;
+  // Render step ([choice] docs/method.md "Rendering"): extent / 200 when some medium is a grid (its
+  // density varies on the voxels' scale). With homogeneous media only, nothing along the ray varies
+  // faster than the records' interpolated fluence and the transmittance, so extent / 50, at most a
+  // quarter of the densest medium's mean free path, never below extent / 200.
+  render_step_ = extent_ / 200.0f;
+  bool all_homogeneous = !scene.media.empty();
+  float sigma_max = 0;
+  for (const auto& med : scene.media) {
+    if (!med->isHomogeneous()) all_homogeneous = false;
+    sigma_max = std::max(sigma_max, med->homogeneousExtinction() * med->shapeMax());
+  }
+  if (all_homogeneous)
+    render_step_ = std::max(render_step_, std::min(extent_ / 50.0f, sigma_max > 0 ? 0.25f / sigma_max : kInfinity));
+  if (params.render_step > 0) render_step_ = params.render_step;
   Bounds3 world = all;
   if (world.empty()) {
     world.expand({-1, -1, -1});
@@ -979,7 +993,7 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
 Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, tbb::task_arena& arena,
                           const SurfaceTermFn& surface, VolumeCacheStats* st) const {
   const auto t_start = std::chrono::steady_clock::now();
-  const float step = params_.render_step > 0 ? params_.render_step : extent_ / 200.0f;
+  const float step = render_step_;
   std::atomic<uint64_t> relaxed_total{0}, points_total{0};
   auto defaultSurface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng& rng, uint64_t* r) {
     Spectrum L(0.0f);

@@ -68,7 +68,7 @@ struct VolumeCacheParams {
   int fill_steps = 64;            // discretisation of a fill ray's medium segment
   int probe_samples = 2;          // light samples of the incident-radiance probe
   int max_rounds = 24;            // placement rounds per batch (records a ray can add)
-  float render_step = -1;         // ray-marching step when rendering (m); < 0: extent / 200
+  float render_step = -1;         // ray-marching step when rendering (m); < 0: from the media (volume_cache.cpp)
   float sphere_a = 0.2f;          // spherical zones: radius a R (Ward's accuracy a; R below), as MDIC/HMDIC
   using Zone = VolumeZone;         // cache/volume_zone.h: adaptive (default) or a spherical baseline
   Zone zone = Zone::Adaptive;
@@ -185,6 +185,7 @@ class VolumeCache {
   VolumeCacheParams params_;
   VolumePathTracer vpt_;
   float rmin_ = 0, rmax_ = 0, extent_ = 1;
+  float render_step_ = 0.005f;  // the render's march step (m), from the constructor
   std::vector<VolumeRecord> records_;
   std::vector<uint64_t> keys_;   // each record's stream key (recordKey)
   RecordMaker maker_;

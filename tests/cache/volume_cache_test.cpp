@@ -51,6 +51,20 @@ Image pathTracedReference(const Scene& sc, const RayTracer& tracer, int spp) {
   return renderPathTraced(sc, tracer, sc.camera, rs, &rst);
 }
 
+// A cache with parameters p filled from the scene's camera and rendered at spp (2 threads);
+// *records: how many volume records it placed.
+Image fillAndRender(const Scene& sc, const RayTracer& tracer, const VolumeCacheParams& p, int spp,
+                    VolumeCacheStats* st, size_t* records = nullptr) {
+  VolumeCache cache(sc, tracer, p);
+  tbb::task_arena arena(2);
+  cache.fill(sc.camera, arena, st);
+  RenderSettings rs;
+  rs.spp = spp;
+  Image img = cache.render(sc.camera, rs, arena, {}, st);
+  if (records) *records = cache.records().size();
+  return img;
+}
+
 TEST(VolumeCache, DeterministicForOneAndTwoThreadsAndFinite) {
   Scene sc = testing::mediumRoomBlack(16, 0.45f, 0.5f, 0.5f);
   RayTracer tracer(sc);
@@ -132,19 +146,15 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
     // chi 0.15 and 0.03 once the zones are short (docs/method.md "Axis lengths").
     p.record_samples = 1024;
     p.fill_stride = 1;
-    VolumeCache cache(sc, tracer, p);
-    tbb::task_arena arena(2);
     VolumeCacheStats st;
-    cache.fill(sc.camera, arena, &st);
-    RenderSettings rs;
-    rs.spp = 4;
-    const Image img = cache.render(sc.camera, rs, arena, {}, &st);
+    size_t records = 0;
+    const Image img = fillAndRender(sc, tracer, p, 4, &st, &records);
     const double err = relRmseLuminance(img, ref);
-    std::printf("chi %.2f: %zu records, relRMSE %.4f, misses %llu, relaxed %llu\n", chi, cache.records().size(), err,
+    std::printf("chi %.2f: %zu records, relRMSE %.4f, misses %llu, relaxed %llu\n", chi, records, err,
                 (unsigned long long)st.render_misses, (unsigned long long)st.render_relaxed);
-    EXPECT_GT(cache.records().size(), prev_records) << chi;
+    EXPECT_GT(records, prev_records) << chi;
     EXPECT_LT(err, prev_err) << chi;
-    prev_records = cache.records().size();
+    prev_records = records;
     prev_err = err;
   }
   EXPECT_LT(prev_err, 0.08);
@@ -220,6 +230,29 @@ TEST(VolumeCache, EdgePixelSamplesAreStratifiedOverThePixel) {
   const double rms = std::sqrt(se / n) / full;
   std::printf("%d outline pixels, RMS error %.4f of L_e T\n", n, rms);
   EXPECT_LT(rms, 0.025);
+}
+
+// The render's step in homogeneous media (docs/method.md "Rendering"): extent / 50 instead of the
+// grids' extent / 200 changes the image far less than the records' own error against pt does, with
+// a quarter of the lookups.
+TEST(VolumeCache, HomogeneousMediaRenderWithACoarserStep) {
+  const Scene sc = testing::mediumRoomBlack(16);
+  RayTracer tracer(sc);
+  const Image ref = pathTracedReference(sc, tracer, 4096);
+  Image img[2];
+  uint64_t points[2];
+  for (int k = 0; k < 2; ++k) {
+    VolumeCacheParams p = fastParams();
+    if (k == 1) p.render_step = 4.0f / 200.0f;  // the room is 4 m: the grids' step
+    VolumeCacheStats st;
+    img[k] = fillAndRender(sc, tracer, p, 4, &st);
+    points[k] = st.render_points;
+  }
+  const double change = relRmseLuminance(img[0], img[1]), err = relRmseLuminance(img[1], ref);
+  std::printf("lookups %llu -> %llu, image change %.4f, error against pt %.4f\n", (unsigned long long)points[1],
+              (unsigned long long)points[0], change, err);
+  EXPECT_LT(points[0] * 3, points[1]);
+  EXPECT_LT(change, 0.25 * err);
 }
 
 // `--method aric` with CacheParams::volume_zone (what `--volume-zone` and a study's
