@@ -57,9 +57,9 @@ namespace smokevis {
 struct VolumeCacheParams {
   float chi = 0.05f;              // uncovered share of the estimated in-scattered radiance allowed
   float rho = 0.1f;               // illumination test of the axis fit
-  // Medium test of the axis fit (volume_record.h); 0: off, the default ([choice] docs/method.md
-  // "Axis lengths": with fluence stored it cost records and no accuracy).
-  float medium_variation = 0.0f;
+  // Medium test of the axis fit (volume_record.h); 0: off (docs/method.md "Axis lengths": kept on,
+  // measured both ways).
+  float medium_variation = 0.5f;
   float rmin = -1, rmax = -1;     // axis length clamp (m); < 0: 0.005 / 0.32 x the scene extent
   int record_samples = 128;       // sphere directions per record (indirect sources)
   int direct_samples = 32;        // light samples per record (direct sources)
