@@ -22,7 +22,9 @@ TEST(CacheCommon, PixelsNearEmittersMarkTheLightAndTwoPixelsAroundIt) {
       marked += near[size_t(y) * 32 + x];
       if (light) {  // the pixel and its neighbours within 2 pixels are marked
         EXPECT_EQ(near[size_t(y) * 32 + x], 1);
-        if (x >= 2) EXPECT_EQ(near[size_t(y) * 32 + x - 2], 1);
+        if (x >= 2) {
+          EXPECT_EQ(near[size_t(y) * 32 + x - 2], 1);
+        }
       }
     }
   ASSERT_GT(sees, 0) << "the test view must see the light";

@@ -67,7 +67,9 @@ TEST(EdgeSamples, OutlinePixelsConvergeToTheirCoverageAndNoOtherPixelChanges) {
     EXPECT_EQ(b.at(9, y)[0], kBright);
     EXPECT_EQ(b.at(11, y)[0], kDim);
     for (int x = 0; x < 32; ++x)
-      if (x < 9 || x > 11) EXPECT_EQ(a.at(x, y)[0], b.at(x, y)[0]) << x << "," << y;
+      if (x < 9 || x > 11) {
+        EXPECT_EQ(a.at(x, y)[0], b.at(x, y)[0]) << x << "," << y;
+      }
   }
   // 4 samples cannot resolve 30 % coverage: some row of the plain render is off by > 10 %.
   double worst = 0;
