@@ -103,23 +103,29 @@ void volumeTriangleCoords(int t, const Vec3& u, float c[3]) {
   for (int i = 0; i < 3; ++i) c[i] = m[3 * i] * u.x + m[3 * i + 1] * u.y + m[3 * i + 2] * u.z;
 }
 
+// The zone coordinates of direction d (any length > 0) shared by the zone location and the render's
+// lookup: the triangle, its corner axes k, c_i = (A^-1 d)_i / len_{k_i} and barycentrics b = c / sum c;
+// returns sum c (1 / |RP'| for a unit d, |RP| / |RP'| for d = P - x_R).
+static float zoneCoords(const float len[kVolumeAxes], const Vec3& d, int* tri, int k[3], float b[3]) {
+  *tri = volumeTriangleOf(d);
+  const int* corners = volumeTriangleCorners(*tri);
+  float c[3];
+  volumeTriangleCoords(*tri, d, c);
+  float s = 0;
+  for (int i = 0; i < 3; ++i) {
+    k[i] = corners[i];
+    c[i] = std::max(c[i], 0.0f) / len[k[i]];  // rounding can give -1e-8 on an edge
+    s += c[i];
+  }
+  for (int i = 0; i < 3; ++i) b[i] = c[i] / s;
+  return s;
+}
+
 VolumeZoneLocation locateInVolumeZone(const float len[kVolumeAxes], const Vec3& d) {
   VolumeZoneLocation loc;
   const float r = length(d);
   loc.rp = r;
-  const Vec3 u = r > 0 ? d / r : Vec3(1, 0, 0);
-  loc.tri = volumeTriangleOf(u);
-  const int* k = volumeTriangleCorners(loc.tri);
-  float c[3];
-  volumeTriangleCoords(loc.tri, u, c);
-  float s = 0;
-  for (int i = 0; i < 3; ++i) {
-    loc.k[i] = k[i];
-    c[i] = std::max(c[i], 0.0f) / len[k[i]];  // rounding can give -1e-8 on an edge
-    s += c[i];
-  }
-  for (int i = 0; i < 3; ++i) loc.b[i] = c[i] / s;
-  loc.rpp = 1.0f / s;
+  loc.rpp = 1.0f / zoneCoords(len, r > 0 ? d / r : Vec3(1, 0, 0), &loc.tri, loc.k, loc.b);
   return loc;
 }
 
@@ -167,25 +173,12 @@ static Spectrum extrapolateAt(const VolumeRecord& R, const VolumeZoneLocation& l
 Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) { return extrapolateAt(R, locate(R, P)); }
 
 VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d) {
+  // Signs and |.| comparisons pick the same triangle for d as for d / |d|, so d is used as it is.
   VolumeZoneFraction f;
-  if (d.x == 0 && d.y == 0 && d.z == 0) {
-    const int* k = volumeTriangleCorners(volumeTriangleOf(Vec3(1, 0, 0)));
-    for (int i = 0; i < 3; ++i) f.k[i] = k[i];
-    return f;
-  }
-  const int tri = volumeTriangleOf(d);  // signs and |.| comparisons: the same for d and d / |d|
-  const int* k = volumeTriangleCorners(tri);
-  float c[3];
-  volumeTriangleCoords(tri, d, c);
-  float s = 0;
-  for (int i = 0; i < 3; ++i) {
-    f.k[i] = k[i];
-    c[i] = std::max(c[i], 0.0f) / R.len[k[i]];  // rounding can give -1e-8 on an edge
-    s += c[i];
-  }
-  const float inv = 1.0f / s;
-  for (int i = 0; i < 3; ++i) f.b[i] = c[i] * inv;
-  f.s = R.spherical ? length(d) / R.len[0] : s;
+  const bool centre = d.x == 0 && d.y == 0 && d.z == 0;  // x_R itself: s = 0, the +x triangle
+  int tri;
+  const float s = zoneCoords(R.len, centre ? Vec3(1, 0, 0) : d, &tri, f.k, f.b);
+  f.s = centre ? 0.0f : R.spherical ? length(d) / R.len[0] : s;
   return f;
 }
 
