@@ -51,15 +51,13 @@ Image pathTracedReference(const Scene& sc, const RayTracer& tracer, int spp) {
   return renderPathTraced(sc, tracer, sc.camera, rs, &rst);
 }
 
-// A cache with parameters p filled from the scene's camera and rendered at spp (2 threads);
+// A cache with parameters p filled from the scene's camera and rendered with rs (2 threads);
 // *records: how many volume records it placed.
-Image fillAndRender(const Scene& sc, const RayTracer& tracer, const VolumeCacheParams& p, int spp,
+Image fillAndRender(const Scene& sc, const RayTracer& tracer, const VolumeCacheParams& p, const RenderSettings& rs,
                     VolumeCacheStats* st, size_t* records = nullptr) {
   VolumeCache cache(sc, tracer, p);
   tbb::task_arena arena(2);
   cache.fill(sc.camera, arena, st);
-  RenderSettings rs;
-  rs.spp = spp;
   Image img = cache.render(sc.camera, rs, arena, {}, st);
   if (records) *records = cache.records().size();
   return img;
@@ -148,7 +146,9 @@ TEST(VolumeCache, ChiControlsRecordsAndError) {
     p.fill_stride = 1;
     VolumeCacheStats st;
     size_t records = 0;
-    const Image img = fillAndRender(sc, tracer, p, 4, &st, &records);
+    RenderSettings rs;
+    rs.spp = 4;
+    const Image img = fillAndRender(sc, tracer, p, rs, &st, &records);
     const double err = relRmseLuminance(img, ref);
     std::printf("chi %.2f: %zu records, relRMSE %.4f, misses %llu, relaxed %llu\n", chi, records, err,
                 (unsigned long long)st.render_misses, (unsigned long long)st.render_relaxed);
@@ -207,15 +207,13 @@ TEST(VolumeCache, EdgePixelSamplesAreStratifiedOverThePixel) {
   const Scene sc = roomWithLuminaire(48, 0.0f, 0.63f, 1.07f, 1.41f, 1.61f);
   RayTracer tracer(sc);
   const Image ref = pathTracedReference(sc, tracer, 4096);
-  VolumeCache cache(sc, tracer, fastParams());
-  tbb::task_arena arena(2);
-  VolumeCacheStats st;
-  cache.fill(sc.camera, arena, &st);
-  EXPECT_EQ(cache.records().size(), 0u);
   RenderSettings rs;
   rs.spp = 4;
   rs.edge_spp = 64;
-  const Image img = cache.render(sc.camera, rs, arena, {}, &st);
+  VolumeCacheStats st;
+  size_t records = 1;
+  const Image img = fillAndRender(sc, tracer, fastParams(), rs, &st, &records);
+  EXPECT_EQ(records, 0u);
   ASSERT_GT(st.render_edge_pixels, 0u);
   const std::vector<float> y = luminanceOf(img), yr = luminanceOf(ref);
   const float full = *std::max_element(yr.begin(), yr.end());
@@ -241,11 +239,13 @@ TEST(VolumeCache, HomogeneousMediaRenderWithACoarserStep) {
   const Image ref = pathTracedReference(sc, tracer, 4096);
   Image img[2];
   uint64_t points[2];
+  RenderSettings rs;
+  rs.spp = 4;
   for (int k = 0; k < 2; ++k) {
     VolumeCacheParams p = fastParams();
     if (k == 1) p.render_step = 4.0f / 200.0f;  // the room is 4 m: the grids' step
     VolumeCacheStats st;
-    img[k] = fillAndRender(sc, tracer, p, 4, &st);
+    img[k] = fillAndRender(sc, tracer, p, rs, &st);
     points[k] = st.render_points;
   }
   const double change = relRmseLuminance(img[0], img[1]), err = relRmseLuminance(img[1], ref);

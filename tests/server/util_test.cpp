@@ -50,7 +50,7 @@ TEST(ServerUtil, LoopbackDetection) {
   EXPECT_TRUE(isLoopbackAddress("127.0.0.1:50051"));
   EXPECT_TRUE(isLoopbackAddress("localhost:1"));
   EXPECT_TRUE(isLoopbackAddress("[::1]:50051"));
-  EXPECT_TRUE(isLoopbackAddress("unix:/tmp/s.sock"));
+  EXPECT_TRUE(isLoopbackAddress("unix:run/smokevisd.sock"));  // a Unix socket, relative path
   EXPECT_FALSE(isLoopbackAddress("0.0.0.0:50051"));
   EXPECT_FALSE(isLoopbackAddress("[::]:50051"));
   EXPECT_FALSE(isLoopbackAddress("10.1.2.3:50051"));
