@@ -10,12 +10,31 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <sstream>
+#include <string>
 
 #include <tbb/task_arena.h>
 
 #include "cache/cache_state.h"
+#include "core/media.h"
+#include "core/scene.h"
 
 namespace smokevis {
+
+// The part of a cache's key that says which smoke its records saw: empty when no medium has
+// keyframes (the records do not depend on the time), else the time and every keyframe's time (the
+// daemon may add a keyframe to a scene it holds).
+inline std::string smokeStateKey(const Scene& scene, float time) {
+  bool varying = false;
+  for (const auto& m : scene.media)
+    if (m->keyframes().size() > 1) varying = true;
+  if (!varying) return {};
+  std::ostringstream o;
+  o << " t=" << time;
+  for (const auto& m : scene.media)
+    for (const auto& k : m->keyframes()) o << ' ' << k.time;
+  return o.str();
+}
 
 class CacheJob {
  public:

@@ -53,10 +53,13 @@ std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {
   return o.str();
 }
 
-AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, uint64_t seed) {
-  const std::string k = keyOf("aric", p, seed);
+// In a scene with media the records' paths see the smoke at settings.time (and the key says which).
+AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, const RenderSettings& settings) {
+  const std::string k = keyOf("aric", p, settings.seed) + smokeStateKey(scene, settings.time);
   if (!st.aric || st.aric_key != k) {
-    st.aric = std::make_unique<AricCache>(scene, aricSettingsFor(scene, p, seed));
+    AricSettings as = aricSettingsFor(scene, p, settings.seed);
+    if (!scene.media.empty()) as.time = settings.time;
+    st.aric = std::make_unique<AricCache>(scene, as);
     st.aric_key = k;
   }
   return *st.aric;
@@ -104,7 +107,7 @@ MethodResult renderCached(const std::string& method, const Scene& scene, const R
     a.rejected += b.rejected;
   };
   if (method == "aric") {
-    AricCache& c = aricOf(job.state(), scene, params, settings.seed);
+    AricCache& c = aricOf(job.state(), scene, params, settings);
     reused = c.records().size();
     AricCreateStats cs;
     fs = c.fillFromCamera(scene, tracer, camera, arena, &cs, quarter(0.0));
@@ -168,7 +171,7 @@ std::vector<SensorResult> irradianceCached(const std::string& method, const Scen
   uint64_t rays = 0, nonfinite = 0;
   size_t records = 0;
   if (method == "aric") {
-    AricCache& c = aricOf(job.state(), scene, params, settings.seed);
+    AricCache& c = aricOf(job.state(), scene, params, settings);
     AricCreateStats cs;
     c.fillAtPoints(scene, tracer, P, N, arena, &cs);
     rays = cs.rays;

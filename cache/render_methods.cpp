@@ -22,6 +22,17 @@ std::vector<std::string> availableMethods() { return {"pt", "aric", "mdic", "hmd
 
 static bool isCacheMethod(const std::string& m) { return m == "aric" || m == "mdic" || m == "hmdic"; }
 
+// MDIC and HMDIC are the surface baselines of METHOD.md 2 (issue 4): their render shades the camera
+// ray's surface hit with no medium along the ray (no transmittance, no in-scattering), and their
+// records carry no smoke time. On a scene with media they would give a wrong image or illuminance,
+// so they refuse it.
+static void requireSurfaceOnly(const std::string& method, const Scene& scene) {
+  if ((method != "mdic" && method != "hmdic") || scene.media.empty()) return;
+  throw InputError("", "method",
+                   "'" + method + "' is a surface-only baseline and this scene has participating media ('" +
+                       scene.media.front()->name() + "'); use --method aric (volume records) or pt");
+}
+
 static void requireKnown(const std::string& method) {
   for (const auto& m : availableMethods())
     if (m == method) return;
@@ -34,6 +45,7 @@ MethodResult renderWithMethod(const std::string& method, const Scene& scene, con
                               const Camera& camera, const RenderSettings& settings, const CacheParams& params,
                               CacheState* state, const ProgressCallback& progress) {
   requireKnown(method);
+  requireSurfaceOnly(method, scene);
   if (method == "aric" && !scene.media.empty())
     return renderAricWithMedia(scene, tracer, camera, settings, params, state, progress);
   if (isCacheMethod(method)) return renderCached(method, scene, tracer, camera, settings, params, state, progress);
@@ -108,6 +120,7 @@ std::vector<SensorResult> irradianceWithMethod(const std::string& method, const 
                                                const CacheParams& params, CacheState* state,
                                                nlohmann::json* stats) {
   requireKnown(method);
+  requireSurfaceOnly(method, scene);
   for (size_t i = 0; i < sensors.size(); ++i) {
     const Sensor& s = sensors[i];
     if (!isFinite(s.p) || !isFinite(s.n) || !(lengthSquared(s.n) > 0))

@@ -28,24 +28,12 @@ VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& se
 
 namespace {
 
-// Records depend on the time only when some medium has keyframes (the smoke moves).
-bool timeVarying(const Scene& scene) {
-  for (const auto& m : scene.media)
-    if (m->keyframes().size() > 1) return true;
-  return false;
-}
-
 std::string keyOf(const char* what, const Scene& scene, const RayTracer& tracer, const CacheParams& p,
                   const RenderSettings& rs) {
   std::ostringstream o;
   o << what << ' ' << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples
     << ' ' << p.chi << ' ' << rs.seed << ' ' << static_cast<const void*>(&scene) << ' '
-    << static_cast<const void*>(&tracer) << volumeZoneKeyToken(p.volume_zone, p.a);
-  if (timeVarying(scene)) {  // the smoke state: the time and every keyframe (the daemon may add one)
-    o << " t=" << rs.time;
-    for (const auto& m : scene.media)
-      for (const auto& k : m->keyframes()) o << ' ' << k.time;
-  }
+    << static_cast<const void*>(&tracer) << volumeZoneKeyToken(p.volume_zone, p.a) << smokeStateKey(scene, rs.time);
   return o.str();
 }
 

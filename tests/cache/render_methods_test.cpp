@@ -1,0 +1,72 @@
+// The method entry points (cache/render_methods.h) on scenes with smoke: `smokevis illuminance
+// --method aric --time T` sees the smoke at T, and the surface-only Ward baselines refuse such scenes
+// instead of ignoring the medium.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cache/render_methods.h"
+#include "core/error.h"
+#include "tests/cache/volume_test_scenes.h"
+
+using namespace smokevis;
+using namespace smokevis::testing;
+
+namespace {
+// Light from the lamp above the smoke reaches the floor through 2.2 m of it: thin at t = 0, thick
+// at t = 60 s.
+Scene thickeningSmoke() { return smokeRoomKeyframed(8, {0.0f, 60.0f}, {0.05f, 1.2f}); }
+const std::vector<Sensor> kFloor = {{{2.0f, 0.01f, 2.0f}, {0, 1, 0}}, {{1.0f, 0.01f, 3.0f}, {0, 1, 0}}};
+
+SensorResult at(const std::string& method, const Scene& sc, const RayTracer& tracer, float time, int i,
+                CacheState* state = nullptr) {
+  RenderSettings rs;
+  rs.time = time;
+  rs.seed = 5;
+  CacheParams p;
+  p.record_samples = 1024;
+  return irradianceWithMethod(method, sc, tracer, kFloor, 65536, rs, p, state).at(size_t(i));
+}
+}  // namespace
+
+TEST(IlluminanceWithMethod, AricSeesTheSmokeAtTheRequestedTime) {
+  const Scene sc = thickeningSmoke();
+  RayTracer tracer(sc);
+  auto state = makeCacheState();  // one state for both times, as the daemon keeps it
+  for (int i = 0; i < 2; ++i) {
+    const SensorResult pt60 = at("pt", sc, tracer, 60.0f, i), pt0 = at("pt", sc, tracer, 0.0f, i);
+    ASSERT_GT(pt0.lux, 3.0 * pt60.lux) << "the smoke must matter for the test to say anything";
+    const SensorResult a60 = at("aric", sc, tracer, 60.0f, i, state.get());
+    const SensorResult a0 = at("aric", sc, tracer, 0.0f, i, state.get());
+    // The record at the sensor against pt: 4 standard errors of the difference, and 3 % for the rest.
+    auto tol = [](const SensorResult& a, const SensorResult& b) {
+      return 4 * std::hypot(a.lux_stderr, b.lux_stderr) + 0.03 * b.lux;
+    };
+    EXPECT_NEAR(a60.lux, pt60.lux, tol(a60, pt60)) << "sensor " << i;
+    EXPECT_NEAR(a0.lux, pt0.lux, tol(a0, pt0)) << "sensor " << i;
+  }
+}
+
+TEST(IlluminanceWithMethod, WardBaselinesRefuseScenesWithMedia) {
+  const Scene sc = thickeningSmoke();
+  RayTracer tracer(sc);
+  for (const std::string m : {"mdic", "hmdic"}) {
+    try {
+      at(m, sc, tracer, 60.0f, 0);
+      ADD_FAILURE() << m << " accepted a scene with smoke";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "method");
+      EXPECT_NE(std::string(e.what()).find("smoke"), std::string::npos) << e.what();  // names the medium
+      EXPECT_NE(std::string(e.what()).find("aric"), std::string::npos) << e.what();   // and what to use
+    }
+  }
+}
+
+TEST(RenderWithMethod, WardBaselinesRefuseScenesWithMedia) {
+  const Scene sc = thickeningSmoke();
+  RayTracer tracer(sc);
+  RenderSettings rs;
+  rs.spp = 1;
+  for (const std::string m : {"mdic", "hmdic"})
+    EXPECT_THROW(renderWithMethod(m, sc, tracer, sc.camera, rs, CacheParams{}), InputError) << m;
+}
