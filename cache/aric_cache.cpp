@@ -58,6 +58,7 @@ bool AricCache::createRecord(const Scene& scene, const PathTracer& pt, const Vec
   const Spectrum Ed = gatherDirect(pt, scene, p, n, s_.direct_samples, s_.seed, recordStream(stream_key, 1), &eq,
                                    &var_dir, &rays);
   R->E = g.E + Ed;
+  if (pt.hasMedia()) eq.setSmoke(&scene.media, pt.time(), offsetRayOrigin(p, n));
   R->E_stderr_lux = float(std::sqrt(g.var_lux + var_dir));
   auto finish = [&] {
     st->rays += rays;

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/media.h"
+
 namespace smokevis {
 
 Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
@@ -51,9 +53,63 @@ bool EquivalentSources::visibleFrom(const EquivalentSource& s, const Vec3& p, co
   return tracer_->visible(o, to);
 }
 
+// The sun's representative point: far along its direction, as record_sampling.cpp's attenuate.
+static Vec3 farAlong(const Scene& scene, const Vec3& o, const Vec3& dir) {
+  return o + dir * (2.0f * length(scene.bounds().diagonal()) + distance(o, scene.bounds().center()) + 1.0f);
+}
+
+void EquivalentSources::setSmoke(const std::vector<std::shared_ptr<Medium>>* media, float time, const Vec3& origin) {
+  smoke_.clear();
+  media_ = media && !media->empty() && scene_ ? media : nullptr;
+  if (!media_) return;
+  time_ = time;
+  slot_of_light_.assign(scene_->lights.size(), -1);
+  std::vector<double> wsum;
+  std::vector<Vec3> acc;
+  for (const auto& s : src_) {
+    if (!s.direct() || size_t(s.light) >= slot_of_light_.size()) continue;
+    int& slot = slot_of_light_[size_t(s.light)];
+    if (slot < 0) {
+      slot = int(smoke_.size());
+      smoke_.push_back({});
+      wsum.push_back(0);
+      acc.push_back(Vec3(0, 0, 0));
+    }
+    if (s.kind == EqKind::Directional) {
+      smoke_[size_t(slot)].y = farAlong(*scene_, origin, s.pos);
+      wsum[size_t(slot)] = -1;  // fixed
+      continue;
+    }
+    if (wsum[size_t(slot)] < 0) continue;
+    const double w = std::max(photometric(s.I), 1e-30);
+    acc[size_t(slot)] += s.pos * float(w);
+    wsum[size_t(slot)] += w;
+  }
+  for (size_t k = 0; k < smoke_.size(); ++k) {
+    if (wsum[k] > 0) smoke_[k].y = acc[k] / float(wsum[k]);
+    smoke_[k].tau_ref = exp(opticalDepth(*media_, origin, smoke_[k].y, time_) * -1.0f);
+  }
+  ratio_.assign(smoke_.size(), Spectrum(1.0f));
+  ratio_ready_.assign(smoke_.size(), 0);
+}
+
+const Spectrum& EquivalentSources::smokeRatio(int slot, const Vec3& o) const {
+  const size_t k = size_t(slot);
+  if (!ratio_ready_[k]) {
+    const LightSmoke& L = smoke_[k];
+    const Spectrum tau = exp(opticalDepth(*media_, o, L.y, time_) * -1.0f);
+    for (int b = 0; b < kSpectrumBands; ++b) ratio_[k][b] = L.tau_ref[b] > 1e-30f ? tau[b] / L.tau_ref[b] : 0.0f;
+    ratio_ready_[k] = 1;
+  }
+  return ratio_[k];
+}
+
 Spectrum EquivalentSources::evaluateVisible(const Vec3& p, const Vec3& n, const std::vector<uint8_t>* vis_mask,
                                             uint64_t* rays) const {
   Spectrum e(0.0f);
+  const bool smoke = !smoke_.empty();
+  if (smoke) std::fill(ratio_ready_.begin(), ratio_ready_.end(), uint8_t(0));
+  const Vec3 o = offsetRayOrigin(p, n);
   for (size_t i = 0; i < src_.size(); ++i) {
     const auto& s = src_[i];
     Spectrum t = term(s, p, n);
@@ -63,6 +119,8 @@ Spectrum EquivalentSources::evaluateVisible(const Vec3& p, const Vec3& n, const 
       if (rays) ++*rays;
       if (!visibleFrom(s, p, n)) continue;
     }
+    if (smoke && s.direct() && size_t(s.light) < slot_of_light_.size() && slot_of_light_[size_t(s.light)] >= 0)
+      t *= smokeRatio(slot_of_light_[size_t(s.light)], o);
     e += t;
   }
   return e;

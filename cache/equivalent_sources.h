@@ -19,6 +19,12 @@
 //  * Directional (sun): irradiance on a plane normal to the beam, `dir` = towards the light.
 // Direct (light) and indirect (hemisphere) sources are kept apart ([choice] METHOD 2.4), so the V
 // term of direct sources captures hard shadow boundaries.
+// In smoke a direct source's intensity carries the transmittance tau(x_R, x_i) from the record
+// (cache/record_sampling.cpp). evaluateVisible re-evaluates it at p, once per light, at the light's
+// representative point y_l (its sources' intensity-weighted centroid; the sun: far along its
+// direction): E_l(p) x tau(p, y_l) / tau(x_R, y_l) ([choice] docs/method.md "Surface records in
+// smoke"). Frozen, it made the axis fits' curvature wrong: the absorbing corridor's surface ARIC
+// image was +3.7 % too bright away from the emitters (10 seeds).
 //
 // Translational derivatives with frozen visibility, along a tangent direction a (n . a = 0), for an
 // isotropic source at d = x_i - x_R, r = |d| (derived in research/literature.md 1.2 [D]; re-derived
@@ -27,6 +33,7 @@
 // Tilting the normal n(alpha) = cos(alpha) n + sin(alpha) a (frozen visibility, clamped cosine):
 //   dE/dalpha = sum I (a . omega)/r^2,   d2E/dalpha2 = -sum I (n . omega)/r^2 = -E (no clamping).
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/geometry.h"
@@ -54,7 +61,13 @@ class EquivalentSources {
   EquivalentSources() = default;
   EquivalentSources(const Scene* scene, const RayTracer* tracer) : scene_(scene), tracer_(tracer) {}
 
-  void clear() { src_.clear(); }
+  void clear() {
+    src_.clear();
+    smoke_.clear();
+  }
+  // Turns the per-light transmittance re-evaluation on (call once every source has been added):
+  // `origin` is the point the direct sources' tau was computed from (the record's offset origin).
+  void setSmoke(const std::vector<std::shared_ptr<Medium>>* media, float time, const Vec3& origin);
   void add(const EquivalentSource& s) { src_.push_back(s); }
   const std::vector<EquivalentSource>& sources() const { return src_; }
   std::vector<EquivalentSource>& sources() { return src_; }
@@ -81,6 +94,18 @@ class EquivalentSources {
 
  private:
   bool visibleFrom(const EquivalentSource& s, const Vec3& p, const Vec3& n) const;
+  // tau(o, y_l) / tau_ref_l for light slot `slot` (slots: the lights that have direct sources).
+  const Spectrum& smokeRatio(int slot, const Vec3& o) const;
+  struct LightSmoke {
+    Vec3 y;             // representative point y_l
+    Spectrum tau_ref;   // tau(x_R, y_l)
+  };
+  const std::vector<std::shared_ptr<Medium>>* media_ = nullptr;
+  float time_ = 0;
+  std::vector<LightSmoke> smoke_;
+  std::vector<int> slot_of_light_;         // scene light -> slot, -1 = none
+  mutable std::vector<Spectrum> ratio_;    // per evaluateVisible call, computed on first use
+  mutable std::vector<uint8_t> ratio_ready_;
   const Scene* scene_ = nullptr;
   const RayTracer* tracer_ = nullptr;
   std::vector<EquivalentSource> src_;
