@@ -8,6 +8,32 @@
 
 namespace smokevis {
 
+// The scalar part of term(): term = s.I x g, times the light's intensity towards p for a
+// PointLight (*w_out gets the direction to the source). g <= 0: no contribution.
+static inline float geometry(const EquivalentSource& s, const Vec3& p, const Vec3& n, Vec3* w_out) {
+  if (s.kind == EqKind::Directional) return dot(n, s.pos);
+  const Vec3 d = s.pos - p;
+  const float r2 = lengthSquared(d);
+  if (!(r2 > 0)) return 0.0f;
+  const float inv_r = 1.0f / std::sqrt(r2);
+  const Vec3 w = d * inv_r;
+  const float c = dot(n, w);
+  if (c <= 0) return 0.0f;
+  *w_out = w;
+  switch (s.kind) {
+    case EqKind::Isotropic:
+    case EqKind::PointLight:
+      return c / r2;
+    case EqKind::Reflector:
+    case EqKind::Emitter: {
+      const float ce = -dot(s.normal, w);
+      return ce > 0 ? ce * c / r2 : 0.0f;
+    }
+    default:
+      return 0.0f;
+  }
+}
+
 Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
   if (s.kind == EqKind::Directional) {
     const float c = dot(n, s.pos);
@@ -37,8 +63,16 @@ Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const
 
 Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n, bool origin_visible_only) const {
   Spectrum e(0.0f);
-  for (const auto& s : src_)
-    if (s.visible_at_origin || !origin_visible_only) e += term(s, p, n);
+  for (const auto& s : src_) {
+    if (!s.visible_at_origin && origin_visible_only) continue;
+    Vec3 w;
+    const float g = geometry(s, p, n, &w);  // as evaluateVisible: term() = s.I x g
+    if (!(g > 0)) continue;
+    if (s.kind == EqKind::PointLight)
+      e += intensityToward(scene_->lights[s.light], -w) * s.I * g;
+    else
+      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += s.I.v[b] * g;
+  }
   return e;
 }
 
@@ -110,18 +144,31 @@ Spectrum EquivalentSources::evaluateVisible(const Vec3& p, const Vec3& n, const 
   const bool smoke = !smoke_.empty();
   if (smoke) std::fill(ratio_ready_.begin(), ratio_ready_.end(), uint8_t(0));
   const Vec3 o = offsetRayOrigin(p, n);
+  // The scalar geometry first, the 41-band product only for what counts (the sources' loop is
+  // most of a surface record's fits): the same numbers as term() (I x g, then the smoke ratio).
   for (size_t i = 0; i < src_.size(); ++i) {
     const auto& s = src_[i];
-    Spectrum t = term(s, p, n);
-    if (t.isBlack()) continue;
+    Vec3 w;
+    const float g = geometry(s, p, n, &w);
+    if (!(g > 0)) continue;
     const bool test = s.direct() || !vis_mask || (*vis_mask)[i];
     if (test) {
+      if (s.I.isBlack()) continue;
       if (rays) ++*rays;
       if (!visibleFrom(s, p, n)) continue;
     }
+    const Spectrum* ratio = nullptr;
     if (smoke && s.direct() && size_t(s.light) < slot_of_light_.size() && slot_of_light_[size_t(s.light)] >= 0)
-      t *= smokeRatio(slot_of_light_[size_t(s.light)], o);
-    e += t;
+      ratio = &smokeRatio(slot_of_light_[size_t(s.light)], o);
+    if (s.kind == EqKind::PointLight) {
+      Spectrum t = intensityToward(scene_->lights[s.light], -w) * s.I * g;
+      if (ratio) t *= *ratio;
+      e += t;
+    } else if (ratio) {
+      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += (s.I.v[b] * g) * ratio->v[b];
+    } else {
+      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += s.I.v[b] * g;
+    }
   }
   return e;
 }
