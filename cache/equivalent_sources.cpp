@@ -87,6 +87,12 @@ bool EquivalentSources::visibleFrom(const EquivalentSource& s, const Vec3& p, co
   return tracer_->visible(o, to);
 }
 
+// [choice] The per-light transmittance's march: steps of 2 voxels, not half a voxel. The ratio
+// tau(p, y_l) / tau(x_R, y_l) is a smooth correction along paths that share most of their voxels;
+// on the smoke corridor (192 x 108, t = 120 s, 4 seeds) the error was the same (away from the
+// emitters 0.0821 -> 0.0817) at ~8 % less surface fill.
+constexpr float kSmokeStepVoxels = 2.0f;
+
 // The sun's representative point: far along its direction, as record_sampling.cpp's attenuate.
 static Vec3 farAlong(const Scene& scene, const Vec3& o, const Vec3& dir) {
   return o + dir * (2.0f * length(scene.bounds().diagonal()) + distance(o, scene.bounds().center()) + 1.0f);
@@ -121,7 +127,7 @@ void EquivalentSources::setSmoke(const std::vector<std::shared_ptr<Medium>>* med
   }
   for (size_t k = 0; k < smoke_.size(); ++k) {
     if (wsum[k] > 0) smoke_[k].y = acc[k] / float(wsum[k]);
-    smoke_[k].tau_ref = exp(opticalDepth(*media_, origin, smoke_[k].y, time_) * -1.0f);
+    smoke_[k].tau_ref = exp(opticalDepth(*media_, origin, smoke_[k].y, time_, kSmokeStepVoxels) * -1.0f);
   }
   ratio_.assign(smoke_.size(), Spectrum(1.0f));
   ratio_ready_.assign(smoke_.size(), 0);
@@ -131,7 +137,7 @@ const Spectrum& EquivalentSources::smokeRatio(int slot, const Vec3& o) const {
   const size_t k = size_t(slot);
   if (!ratio_ready_[k]) {
     const LightSmoke& L = smoke_[k];
-    const Spectrum tau = exp(opticalDepth(*media_, o, L.y, time_) * -1.0f);
+    const Spectrum tau = exp(opticalDepth(*media_, o, L.y, time_, kSmokeStepVoxels) * -1.0f);
     for (int b = 0; b < kSpectrumBands; ++b) ratio_[k][b] = L.tau_ref[b] > 1e-30f ? tau[b] / L.tau_ref[b] : 0.0f;
     ratio_ready_[k] = 1;
   }
