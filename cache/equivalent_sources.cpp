@@ -35,30 +35,11 @@ static inline float geometry(const EquivalentSource& s, const Vec3& p, const Vec
 }
 
 Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
-  if (s.kind == EqKind::Directional) {
-    const float c = dot(n, s.pos);
-    return c > 0 ? s.I * c : Spectrum(0.0f);
-  }
-  const Vec3 d = s.pos - p;
-  const float r2 = lengthSquared(d);
-  if (!(r2 > 0)) return Spectrum(0.0f);
-  const float inv_r = 1.0f / std::sqrt(r2);
-  const Vec3 w = d * inv_r;
-  const float c = dot(n, w);
-  if (c <= 0) return Spectrum(0.0f);
-  switch (s.kind) {
-    case EqKind::Isotropic:
-      return s.I * (c / r2);
-    case EqKind::Reflector:
-    case EqKind::Emitter: {
-      const float ce = -dot(s.normal, w);
-      return ce > 0 ? s.I * (ce * c / r2) : Spectrum(0.0f);
-    }
-    case EqKind::PointLight:
-      return intensityToward(scene_->lights[s.light], -w) * s.I * (c / r2);
-    default:
-      return Spectrum(0.0f);
-  }
+  Vec3 w;
+  const float g = geometry(s, p, n, &w);
+  if (!(g > 0)) return Spectrum(0.0f);
+  if (s.kind == EqKind::PointLight) return intensityToward(scene_->lights[s.light], -w) * s.I * g;
+  return s.I * g;
 }
 
 Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n, bool origin_visible_only) const {

@@ -104,7 +104,9 @@ class EquivalentSources {
   float time_ = 0;
   std::vector<LightSmoke> smoke_;
   std::vector<int> slot_of_light_;         // scene light -> slot, -1 = none
-  mutable std::vector<Spectrum> ratio_;    // per evaluateVisible call, computed on first use
+  // Per evaluateVisible call, computed on first use (so one object is not shared between threads;
+  // each record builds its own).
+  mutable std::vector<Spectrum> ratio_;
   mutable std::vector<uint8_t> ratio_ready_;
   const Scene* scene_ = nullptr;
   const RayTracer* tracer_ = nullptr;
