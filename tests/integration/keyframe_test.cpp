@@ -35,8 +35,12 @@ TEST(DaemonKeyframes, AddedKeyframeRendersAsTheSceneThatListsItAndSurvivesKillDa
   ProcResult r = runClient({"--server", d.address(), "scene", "load", scene.string(), "--id", "corr"});
   ASSERT_EQ(r.rc, 0) << r.err;
   const fs::path remote_study = writeCorridorStudy(t.path / "rs", R"({"id": "corr"})");
-  const fs::path local_study =
-      writeCorridorStudy(t.path / "ls", "\"" + (fs::path(sourceDir()) / "scenes/smoke-corridor/scene.json").string() + "\"");
+  // The scene's path as a JSON string, appended piece by piece ("\"" + std::string trips GCC 12's
+  // -Wrestrict false positive).
+  std::string quoted = "\"";
+  quoted += (fs::path(sourceDir()) / "scenes/smoke-corridor/scene.json").string();
+  quoted += "\"";
+  const fs::path local_study = writeCorridorStudy(t.path / "ls", quoted);
 
   // In-process reference: the bundled scene with all three keyframes.
   r = runClient({"study", local_study.string(), "--out", (t.path / "local").string(), "--quiet"});

@@ -25,10 +25,11 @@ struct TempDir {
 JobRow job(const std::string& id, int priority) {
   JobRow r;
   r.id = id;
-  r.scene_id = "s";
-  r.study_json = R"({"format":"smokevis-study/1"})";
-  r.method = "pt";
-  r.study_name = "n";
+  // std::string(...) and not operator=(const char*), which trips GCC 12's -Wrestrict false positive.
+  r.scene_id = std::string("s");
+  r.study_json = std::string(R"({"format":"smokevis-study/1"})");
+  r.method = std::string("pt");
+  r.study_name = std::string("n");
   r.priority = priority;
   r.frames_total = 3;
   r.submitted_at = "2026-01-01T00:00:00.000Z";
