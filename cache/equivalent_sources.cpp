@@ -34,12 +34,27 @@ static inline float geometry(const EquivalentSource& s, const Vec3& p, const Vec
   }
 }
 
+// *e += term (s.I x g, the light's intensity towards -w for a PointLight), times *ratio if given:
+// the one place the 41-band product is formed, for term() and both re-estimate loops.
+static inline void addTerm(const Scene& scene, const EquivalentSource& s, float g, const Vec3& w,
+                           const Spectrum* ratio, Spectrum* e) {
+  if (s.kind == EqKind::PointLight) {
+    Spectrum t = intensityToward(scene.lights[s.light], -w) * s.I * g;
+    if (ratio) t *= *ratio;
+    *e += t;
+  } else if (ratio) {
+    for (int b = 0; b < kSpectrumBands; ++b) e->v[b] += (s.I.v[b] * g) * ratio->v[b];
+  } else {
+    for (int b = 0; b < kSpectrumBands; ++b) e->v[b] += s.I.v[b] * g;
+  }
+}
+
 Spectrum EquivalentSources::term(const EquivalentSource& s, const Vec3& p, const Vec3& n) const {
+  Spectrum e(0.0f);
   Vec3 w;
   const float g = geometry(s, p, n, &w);
-  if (!(g > 0)) return Spectrum(0.0f);
-  if (s.kind == EqKind::PointLight) return intensityToward(scene_->lights[s.light], -w) * s.I * g;
-  return s.I * g;
+  if (g > 0) addTerm(*scene_, s, g, w, nullptr, &e);
+  return e;
 }
 
 Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n, bool origin_visible_only) const {
@@ -47,12 +62,8 @@ Spectrum EquivalentSources::evaluate(const Vec3& p, const Vec3& n, bool origin_v
   for (const auto& s : src_) {
     if (!s.visible_at_origin && origin_visible_only) continue;
     Vec3 w;
-    const float g = geometry(s, p, n, &w);  // as evaluateVisible: term() = s.I x g
-    if (!(g > 0)) continue;
-    if (s.kind == EqKind::PointLight)
-      e += intensityToward(scene_->lights[s.light], -w) * s.I * g;
-    else
-      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += s.I.v[b] * g;
+    const float g = geometry(s, p, n, &w);
+    if (g > 0) addTerm(*scene_, s, g, w, nullptr, &e);
   }
   return e;
 }
@@ -74,8 +85,7 @@ bool EquivalentSources::visibleFrom(const EquivalentSource& s, const Vec3& p, co
 // emitters 0.0821 -> 0.0817) at ~8 % less surface fill.
 constexpr float kSmokeStepVoxels = 2.0f;
 
-// The sun's representative point: far along its direction, as record_sampling.cpp's attenuate.
-static Vec3 farAlong(const Scene& scene, const Vec3& o, const Vec3& dir) {
+Vec3 directionalFarPoint(const Scene& scene, const Vec3& o, const Vec3& dir) {
   return o + dir * (2.0f * length(scene.bounds().diagonal()) + distance(o, scene.bounds().center()) + 1.0f);
 }
 
@@ -84,20 +94,23 @@ void EquivalentSources::setSmoke(const std::vector<std::shared_ptr<Medium>>* med
   media_ = media && !media->empty() && scene_ ? media : nullptr;
   if (!media_) return;
   time_ = time;
-  slot_of_light_.assign(scene_->lights.size(), -1);
+  std::vector<int> slot_of_light(scene_->lights.size(), -1);
+  slot_of_source_.assign(src_.size(), -1);
   std::vector<double> wsum;
   std::vector<Vec3> acc;
-  for (const auto& s : src_) {
-    if (!s.direct() || size_t(s.light) >= slot_of_light_.size()) continue;
-    int& slot = slot_of_light_[size_t(s.light)];
+  for (size_t i = 0; i < src_.size(); ++i) {
+    const auto& s = src_[i];
+    if (!s.direct() || size_t(s.light) >= slot_of_light.size()) continue;
+    int& slot = slot_of_light[size_t(s.light)];
     if (slot < 0) {
       slot = int(smoke_.size());
       smoke_.push_back({});
       wsum.push_back(0);
       acc.push_back(Vec3(0, 0, 0));
     }
+    slot_of_source_[i] = slot;
     if (s.kind == EqKind::Directional) {
-      smoke_[size_t(slot)].y = farAlong(*scene_, origin, s.pos);
+      smoke_[size_t(slot)].y = directionalFarPoint(*scene_, origin, s.pos);
       wsum[size_t(slot)] = -1;  // fixed
       continue;
     }
@@ -110,7 +123,7 @@ void EquivalentSources::setSmoke(const std::vector<std::shared_ptr<Medium>>* med
     if (wsum[k] > 0) smoke_[k].y = acc[k] / float(wsum[k]);
     smoke_[k].tau_ref = exp(opticalDepth(*media_, origin, smoke_[k].y, time_, kSmokeStepVoxels) * -1.0f);
   }
-  ratio_.assign(smoke_.size(), Spectrum(1.0f));
+  ratio_.resize(smoke_.size());
   ratio_ready_.assign(smoke_.size(), 0);
 }
 
@@ -144,18 +157,8 @@ Spectrum EquivalentSources::evaluateVisible(const Vec3& p, const Vec3& n, const 
       if (rays) ++*rays;
       if (!visibleFrom(s, p, n)) continue;
     }
-    const Spectrum* ratio = nullptr;
-    if (smoke && s.direct() && size_t(s.light) < slot_of_light_.size() && slot_of_light_[size_t(s.light)] >= 0)
-      ratio = &smokeRatio(slot_of_light_[size_t(s.light)], o);
-    if (s.kind == EqKind::PointLight) {
-      Spectrum t = intensityToward(scene_->lights[s.light], -w) * s.I * g;
-      if (ratio) t *= *ratio;
-      e += t;
-    } else if (ratio) {
-      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += (s.I.v[b] * g) * ratio->v[b];
-    } else {
-      for (int b = 0; b < kSpectrumBands; ++b) e.v[b] += s.I.v[b] * g;
-    }
+    const int slot = smoke && i < slot_of_source_.size() ? slot_of_source_[i] : -1;
+    addTerm(*scene_, s, g, w, slot >= 0 ? &smokeRatio(slot, o) : nullptr, &e);
   }
   return e;
 }

@@ -56,6 +56,10 @@ struct EquivalentSource {
   bool direct() const { return light >= 0; }
 };
 
+// The end of a sun's transmittance march from o: far along `dir` (unit, towards the light), beyond
+// the scene's bounds.
+Vec3 directionalFarPoint(const Scene& scene, const Vec3& o, const Vec3& dir);
+
 class EquivalentSources {
  public:
   EquivalentSources() = default;
@@ -103,7 +107,7 @@ class EquivalentSources {
   const std::vector<std::shared_ptr<Medium>>* media_ = nullptr;
   float time_ = 0;
   std::vector<LightSmoke> smoke_;
-  std::vector<int> slot_of_light_;         // scene light -> slot, -1 = none
+  std::vector<int> slot_of_source_;        // source i -> its light's slot, -1 = none (indirect)
   // Per evaluateVisible call, computed on first use (so one object is not shared between threads;
   // each record builds its own).
   mutable std::vector<Spectrum> ratio_;

@@ -121,15 +121,13 @@ Vec3 emitterNormal(const Scene& scene, const Light& light, const Vec3& y) {
 }
 }  // namespace
 
-// Smoke between the record and a light ([choice], docs/method.md): the source's intensity carries the
-// transmittance tau(x_R, x_i) from the record (deterministic optical depth), frozen over the zone as
-// the visibility of indirect sources is.
+// Smoke between the record and a light ([choice], docs/method.md "Surface records in smoke"): the
+// source's intensity carries the transmittance tau(x_R, x_i) from the record (deterministic optical
+// depth); the fits' re-estimates rescale it per light (EquivalentSources::setSmoke).
 static void attenuate(const PathTracer& pt, const Scene& scene, const Vec3& o, const EquivalentSource& s,
                       Spectrum* I) {
   if (!pt.hasMedia()) return;
-  const Vec3 end = s.kind == EqKind::Directional
-                       ? o + s.pos * (2.0f * length(scene.bounds().diagonal()) + distance(o, scene.bounds().center()) + 1.0f)
-                       : s.pos;
+  const Vec3 end = s.kind == EqKind::Directional ? directionalFarPoint(scene, o, s.pos) : s.pos;
   *I *= exp(opticalDepth(scene.media, o, end, pt.time()) * -1.0f);
 }
 
