@@ -53,18 +53,6 @@ std::string keyOf(const std::string& m, const CacheParams& p, uint64_t seed) {
   return o.str();
 }
 
-// In a scene with media the records' paths see the smoke at settings.time (and the key says which).
-AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, const RenderSettings& settings) {
-  const std::string k = keyOf("aric", p, settings.seed) + smokeStateKey(scene, settings.time);
-  if (!st.aric || st.aric_key != k) {
-    AricSettings as = aricSettingsFor(scene, p, settings.seed);
-    if (!scene.media.empty()) as.time = settings.time;
-    st.aric = std::make_unique<AricCache>(scene, as);
-    st.aric_key = k;
-  }
-  return *st.aric;
-}
-
 WardCache& wardOf(CacheState& st, const std::string& method, const Scene& scene, const CacheParams& p, uint64_t seed) {
   const bool h = method == "hmdic";
   auto& c = h ? st.hmdic : st.mdic;
@@ -79,6 +67,23 @@ WardCache& wardOf(CacheState& st, const std::string& method, const Scene& scene,
 }  // namespace
 
 void validateCacheParams(const CacheParams& p) { validate(p); }
+
+// The key names what shapes the surface records and nothing else (not Ward's a, not chi, not the
+// volume zones), so that renderCached, irradianceCached and renderAricWithMedia share one cache. In
+// a scene with media the records' paths see the smoke at settings.time, and the key says which.
+AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, const RenderSettings& settings) {
+  std::ostringstream o;
+  o << "aric " << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples << ' '
+    << settings.seed << smokeStateKey(scene, settings.time);
+  const std::string k = o.str();
+  if (!st.aric || st.aric_key != k) {
+    AricSettings as = aricSettingsFor(scene, p, settings.seed);
+    if (!scene.media.empty()) as.time = settings.time;
+    st.aric = std::make_unique<AricCache>(scene, as);
+    st.aric_key = k;
+  }
+  return *st.aric;
+}
 
 MethodResult renderCached(const std::string& method, const Scene& scene, const RayTracer& tracer,
                           const Camera& camera, const RenderSettings& settings, const CacheParams& params,

@@ -51,6 +51,10 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
 Image renderFromRecords(const Scene& scene, const AricCache& surf, const VolumeCache& vol, const Camera& camera,
                         const RenderSettings& settings, tbb::task_arena& arena, VolumeCacheStats* vst,
                         uint64_t* surface_misses);
+// The state's surface ARIC cache, made anew when the parameters that shape its records change (rho,
+// alpha-max, rmin/rmax, record samples, seed and, in a scene with media, the smoke state at
+// settings.time). One cache for `render` and `illuminance`, with or without media in the scene.
+AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, const RenderSettings& settings);
 // Throws InputError for parameters out of range (rho, alpha-max, a, record-samples, rmin/rmax, chi).
 void validateCacheParams(const CacheParams& p);
 VolumeCacheParams volumeParamsFor(const CacheParams& p, const RenderSettings& settings);

@@ -70,14 +70,7 @@ MethodResult renderAricWithMedia(const Scene& scene, const RayTracer& tracer, co
   tbb::task_arena& arena = job.arena();
 
   // Surface records (fill 0..0.4 of the progress).
-  const std::string ak = keyOf("aric+media", scene, tracer, params, settings);
-  if (!state->aric || state->aric_key != ak) {
-    AricSettings as = aricSettingsFor(scene, params, settings.seed);
-    as.time = settings.time;
-    state->aric = std::make_unique<AricCache>(scene, as);
-    state->aric_key = ak;
-  }
-  AricCache& surf = *state->aric;
+  AricCache& surf = aricOf(*state, scene, params, settings);  // shared with `illuminance --method aric`
   const size_t surf_before = surf.records().size();
   AricCreateStats cs;
   ProgressCallback fill_progress;

@@ -70,3 +70,36 @@ TEST(RenderWithMethod, WardBaselinesRefuseScenesWithMedia) {
   for (const std::string m : {"mdic", "hmdic"})
     EXPECT_THROW(renderWithMethod(m, sc, tracer, sc.camera, rs, CacheParams{}), InputError) << m;
 }
+
+// The daemon keeps one CacheState per scene: an illuminance job between two renders of a smoke
+// scene (same parameters, same time) adds to the surface records the renders use instead of
+// replacing them, and the second render then creates none.
+TEST(RenderWithMethod, RenderAndIlluminanceShareTheSurfaceRecords) {
+  const Scene sc = thickeningSmoke();
+  RayTracer tracer(sc);
+  auto state = makeCacheState();
+  RenderSettings rs;
+  rs.spp = 1;
+  rs.time = 30.0f;
+  rs.seed = 5;
+  CacheParams p;
+  p.record_samples = 64;
+  Camera cam = sc.camera;
+  cam.width = 16;
+  cam.height = 12;
+  const MethodResult first = renderWithMethod("aric", sc, tracer, cam, rs, p, state.get());
+  const size_t after_render = cacheStateStats(*state)["records_by_kind"]["aric.surface"].get<size_t>();
+  ASSERT_GT(after_render, 0u);
+  irradianceWithMethod("aric", sc, tracer, kFloor, 64, rs, p, state.get());
+  const size_t after_sensors = cacheStateStats(*state)["records_by_kind"]["aric.surface"].get<size_t>();
+  EXPECT_GE(after_sensors, after_render) << "the illuminance job replaced the render's records";
+  const MethodResult second = renderWithMethod("aric", sc, tracer, cam, rs, p, state.get());
+  EXPECT_EQ(second.stats["surface_records_created"].get<size_t>(), 0u);
+  EXPECT_EQ(second.stats["volume_records_created"].get<size_t>(), 0u);
+  EXPECT_EQ(cacheStateStats(*state)["records_by_kind"]["aric.surface"].get<size_t>(), after_sensors);
+  // At another time the smoke differs: the surface records are made anew for it.
+  rs.time = 60.0f;
+  const MethodResult later = renderWithMethod("aric", sc, tracer, cam, rs, p, state.get());
+  EXPECT_EQ(later.stats["records_reused"].get<size_t>(), 0u);
+  EXPECT_GT(later.stats["surface_records_created"].get<size_t>(), 0u);
+}
