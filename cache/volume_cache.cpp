@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 
 #include "cache/cache_common.h"  // cameraSampleRay
+#include "cache/fill_loop.h"  // fillChunkSize
 #include "cache/record_sampling.h"  // kAxisHarmonicCap
 #include "core/sampler.h"
 #include "core/tile_renderer.h"
@@ -951,32 +952,50 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
       for (size_t i = 0; i < batch.size(); ++i)
         if (want[i]) todo.push_back(uint32_t(i));
       if (todo.empty()) break;
-      std::vector<VolumeRecord> recs(todo.size());
-      std::vector<uint8_t> ok(todo.size(), 0);
+      // Made in chunks (cache/fill_loop.h fillChunkSize): a chunk's candidates that a record kept
+      // from an earlier chunk of this round already covers are dropped unmade, as the insert loop
+      // would drop them made; the records kept are the same whatever the chunk size.
       const uint64_t round_key = uint64_t(records_.size()) << 32;
-      arena.execute([&] {
-        tbb::parallel_for(size_t(0), todo.size(), [&](size_t j) {
-          uint64_t r = 0;
-          const uint64_t key = hashCombine(round_key, batch[todo[j]]);
-          ok[j] = (maker_ ? maker_(pos[todo[j]], key, &recs[j], &r) : computeRecord(pos[todo[j]], key, &recs[j], &r)) ? 1 : 0;
-          rays += r;
-        });
-      });
       const size_t before = records_.size();
-      for (size_t j = 0; j < todo.size(); ++j) {
-        if (st) ++st->computed;
-        if (!ok[j]) {
-          if (st) ++st->rejected_nonfinite;
-          continue;
-        }
-        // dropped if a record kept earlier in this round already covers its position
-        bool covered = false;
-        for (size_t q = before; q < records_.size() && !covered; ++q) {
+      auto coveredThisRound = [&](const Vec3& p) {
+        for (size_t q = before; q < records_.size(); ++q) {
           float w;
           Spectrum wv;
-          covered = volumeContribution(records_[q], recs[j].p, &w, &wv);
+          if (volumeContribution(records_[q], p, &w, &wv)) return true;
         }
-        if (!covered) insert(recs[j], hashCombine(round_key, batch[todo[j]]));
+        return false;
+      };
+      const size_t chunk = fillChunkSize(&arena);
+      std::vector<VolumeRecord> recs(std::min(chunk, todo.size()));
+      std::vector<uint8_t> ok(recs.size(), 0);
+      std::vector<uint32_t> make_now;
+      for (size_t c0 = 0; c0 < todo.size(); c0 += chunk) {
+        const size_t c1 = std::min(todo.size(), c0 + chunk);
+        make_now.clear();
+        for (size_t j = c0; j < c1; ++j)
+          if (!coveredThisRound(pos[todo[j]])) make_now.push_back(uint32_t(j - c0));
+        arena.execute([&] {
+          tbb::parallel_for(size_t(0), make_now.size(), [&](size_t m) {
+            const size_t k = make_now[m];
+            const size_t j = c0 + k;
+            uint64_t r = 0;
+            const uint64_t key = hashCombine(round_key, batch[todo[j]]);
+            recs[k] = VolumeRecord{};
+            ok[k] = (maker_ ? maker_(pos[todo[j]], key, &recs[k], &r) : computeRecord(pos[todo[j]], key, &recs[k], &r))
+                        ? 1
+                        : 0;
+            rays += r;
+          });
+        });
+        for (const uint32_t k : make_now) {
+          if (st) ++st->computed;
+          if (!ok[k]) {
+            if (st) ++st->rejected_nonfinite;
+            continue;
+          }
+          // dropped if a record kept earlier in this round (this chunk's) already covers its position
+          if (!coveredThisRound(recs[k].p)) insert(recs[k], hashCombine(round_key, batch[todo[c0 + k]]));
+        }
       }
     }
   }
