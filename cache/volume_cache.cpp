@@ -851,6 +851,16 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
     }
   }
   const double mean_rec = records_.empty() ? 0.0 : phi_lum_sum_ / double(records_.size());
+  // Coverage first: a ray whose every step with medium is covered proposes nothing, and its
+  // probes (the marches below) would not change that.
+  bool any_unc = false;
+  for (int j = 0; j < K; ++j) {
+    if (w[j] <= 0) continue;
+    Spectrum phi;
+    if (cov[j] && !fluenceFrom(cand, pts[j], &phi)) cov[j] = 0;
+    any_unc |= !cov[j];
+  }
+  if (!any_unc) return false;
   double total = 0, unc = 0;
   for (int j = 0; j < K; ++j) {
     if (w[j] <= 0) {
@@ -861,8 +871,6 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
     // its own stream per step): with the records' interpolated fluence for covered steps, records
     // held from other instants (spatio-temporal cache) could raise the uncovered share of a ray
     // that was below chi and add a record on a re-run of the same study.
-    Spectrum phi;
-    if (cov[j] && !fluenceFrom(cand, pts[j], &phi)) cov[j] = 0;
     TrackingRng prng(hashCombine(hashCombine(params_.seed ^ 0x50524f4245ULL, key), uint64_t(j)), 9);
     const float I = std::max(float(luminanceOf(probe(pts[j], prng, rays))), float(0.1 * mean_rec));
     c[j] = w[j] * I;
@@ -872,9 +880,6 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
   // Nothing is known to light this segment (probe and neighbouring records give 0): only the very
   // first record is placed on such evidence, so an unlit medium gets at most a round of records.
   if (!(total > 0) && !records_.empty()) return false;
-  bool any_unc = false;
-  for (int j = 0; j < K; ++j) any_unc |= !cov[j] && w[j] > 0;
-  if (!any_unc) return false;
   const double share = total > 0 ? unc / total : 1.0;
   if (share < params_.chi) return false;
   // Most important uncovered interval, then its step of highest expected contribution.
