@@ -15,7 +15,7 @@
 // wall times bracket the ARIC rows' (ptSppBracket), and each ARIC row gets pt's relRMSE at the same
 // wall time (log-log along the pt rows; "extrapolated" outside their range) and the ratio ARIC / pt
 // (issue 7's target: <= 1/3), whole image and away from emitters.
-//   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N] [--threads T] [--out DIR]
+//   cache_vs_error [--size N] [--ref-spp N] [--cache-spp N[,N...]] [--threads T] [--out DIR]
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
 //                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N] [--pt-spps 4,16,64]
@@ -33,7 +33,9 @@
 // (default 0.6,0.4,0.25,0.15,0.1); --record-samples: hemisphere samples per record of
 // every cache row, CacheParams::record_samples, default 256; --render-repeats: each cache row
 // renders N times from its records and reports the median render time (renders of ~0.1 s are too
-// short to time once). The reference is also written as a PNG preview, OUT/ref_<scene>.png.)
+// short to time once); --cache-spp: the caches' render samples per pixel, default 16; a list (e.g.
+// 1,2,4) runs the zone sweep's rows at each (settings "... spp=N"), the other scenes' rows at the
+// first. The reference is also written as a PNG preview, OUT/ref_<scene>.png.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -204,7 +206,8 @@ double recordsAtError(std::vector<const Row*> pts, double e, bool* bound) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int size = 96, ref_spp = 1024, threads = 0, cache_spp = 16;
+  int size = 96, ref_spp = 1024, threads = 0;
+  std::string cache_spp_list = "16";  // the caches' render spp; the zone sweeps run each of a list
   std::string out = ".", scenes = "cornell,spot", chis = "0.15,0.05,0.01", sphere_as = "0.2,0.5,1", rhos = "0.1";
   std::string methods = "pt,aric,mdic,hmdic";  // cornell / spot / office rows
   std::string pt_spps = "4,16,64,256,1024";     // their pt rows
@@ -218,7 +221,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
-    if (!std::strcmp(argv[i], "--cache-spp")) cache_spp = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--cache-spp")) cache_spp_list = argv[i + 1];
     if (!std::strcmp(argv[i], "--out")) out = argv[i + 1];
     if (!std::strcmp(argv[i], "--scenes")) scenes = argv[i + 1];
     if (!std::strcmp(argv[i], "--chis")) chis = argv[i + 1];
@@ -247,6 +250,9 @@ int main(int argc, char** argv) {
     for (const std::string& w : words(list)) v.push_back(std::atof(w.c_str()));
     return v;
   };
+  std::vector<int> cache_spps;
+  for (double v : numbers(cache_spp_list)) cache_spps.push_back(std::max(1, int(v)));
+  const int cache_spp = cache_spps.at(0);  // the cornell / spot / office rows
   const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
   const std::vector<std::string> scene_list = words(scenes), method_list = words(methods);
   std::vector<Row> rows;
@@ -433,7 +439,8 @@ int main(int argc, char** argv) {
       // Adaptive zones over rho x chi (rho cuts their axes), spheres over a x chi (radius a R).
       for (VolumeZone z : kVolumeZones)
         for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
-          for (double chi : chi_values) {
+          for (double chi : chi_values)
+            for (int spp : cache_spps) {
             CacheParams p;
             p.record_samples = record_samples;
             p.chi = chi;
@@ -443,8 +450,9 @@ int main(int argc, char** argv) {
             const std::string series = z == VolumeZone::Adaptive ? "aric" : std::string("aric-") + volumeZoneName(z);
             run("aric",
                 std::string(volumeZoneName(z)) + (z == VolumeZone::Adaptive ? " rho=" : " a=") +
-                    std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5),
-                cache_spp, p, series, knob);
+                    std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5) +
+                    (cache_spps.size() > 1 ? " spp=" + std::to_string(spp) : std::string()),
+                spp, p, series, knob);
           }
       if (corridor) equalTime();
       // Records at equal error: for each adaptive point, the fewest records each spherical kind
