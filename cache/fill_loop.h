@@ -70,9 +70,9 @@ FillStats deterministicFill(const std::vector<std::vector<Cand>>& batches, NeedF
       if (need[i]) todo.push_back(uint32_t(i));
     // Steps 2-3 in chunks of the todo list: before a chunk is made, its candidates that the records
     // inserted from earlier chunks already cover are dropped unmade (step 3 would drop them made).
-    // `covered` only grows with inserts, so the records kept are those of one chunk for the whole
-    // batch, whatever the chunk size: the chunks only save the makes step 3 would throw away. One
-    // candidate at a time on one thread; 8 per thread otherwise, to keep the threads busy.
+    // `covered` only grows with inserts, so the records kept are the same whatever the chunk size
+    // (one chunk for the whole batch included): the chunks only save the makes step 3 would throw
+    // away. One candidate at a time on one thread; 8 per thread otherwise, to keep them busy.
     const size_t chunk = fillChunkSize(arena);
     recs.clear();
     recs.resize(std::min(chunk, todo.size()));
