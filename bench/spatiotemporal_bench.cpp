@@ -30,6 +30,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include "cache/render_methods.h"
 #include "core/geometry.h"
 #include "core/image_compare.h"
@@ -191,9 +193,20 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--threads")) threads = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
   }
-  if (scene_path.empty())
-    scene_path = corridorWithKeyframes(
-        keyframes, (std::filesystem::temp_directory_path() / ("smokevis_st_bench_" + std::to_string(keyframes))).string());
+  // The generated scene's folder is this process's own (two benches at once used to overwrite each
+  // other's keyframes mid-run), removed at exit.
+  struct TempDir {
+    std::filesystem::path path;
+    ~TempDir() {
+      std::error_code ec;
+      if (!path.empty()) std::filesystem::remove_all(path, ec);
+    }
+  } generated;
+  if (scene_path.empty()) {
+    generated.path = std::filesystem::temp_directory_path() /
+                     ("smokevis_st_bench_" + std::to_string(keyframes) + "_" + std::to_string(::getpid()));
+    scene_path = corridorWithKeyframes(keyframes, generated.path.string());
+  }
   Scene s = loadScene(scene_path);
   s.camera.height = std::max(1, width * s.camera.height / std::max(1, s.camera.width));
   s.camera.width = width;
