@@ -92,14 +92,18 @@ FillStats deterministicFill(const std::vector<std::vector<Cand>>& batches, NeedF
         });
       });
       st.computed += make_now.size();
+      // A candidate checked before this chunk is checked again only once the chunk has inserted a
+      // record (before that the cache is the one the check saw); the first chunk's were not.
+      bool inserted = false;
       for (const uint32_t k : make_now) {
         if (!ok[k]) {
           ++st.rejected;
           continue;
         }
-        if (!still_needed(batch[todo[c0 + k]])) continue;
+        if ((c0 == 0 || inserted) && !still_needed(batch[todo[c0 + k]])) continue;
         insert(std::move(recs[k]));
         ++st.inserted;
+        inserted = true;
       }
     }
     st.candidates += n;

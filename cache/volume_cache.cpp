@@ -992,14 +992,17 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
             rays += r;
           });
         });
+        bool inserted = false;  // until this chunk inserts, the check above still holds
         for (const uint32_t k : make_now) {
           if (st) ++st->computed;
           if (!ok[k]) {
             if (st) ++st->rejected_nonfinite;
             continue;
           }
-          // dropped if a record kept earlier in this round (this chunk's) already covers its position
-          if (!coveredThisRound(recs[k].p)) insert(recs[k], hashCombine(round_key, batch[todo[c0 + k]]));
+          // dropped if a record kept earlier in this chunk already covers its position
+          if (inserted && coveredThisRound(recs[k].p)) continue;
+          insert(recs[k], hashCombine(round_key, batch[todo[c0 + k]]));
+          inserted = true;
         }
       }
     }
