@@ -17,7 +17,7 @@ namespace {
 
 struct RenderOptions {
   std::string scene, method = "pt", out, png, stats;
-  int spp = 64, edge_spp = -1, width = 0, height = 0, threads = 0;
+  int spp = 0, edge_spp = -1, width = 0, height = 0, threads = 0;  // spp 0: defaultSpp(method, scene)
   uint64_t seed = 0;
   double time = 0;
   double exposure = std::numeric_limits<double>::quiet_NaN();
@@ -25,7 +25,19 @@ struct RenderOptions {
   std::string volume_zone = volumeZoneName(VolumeZone::Adaptive);  // --volume-zone, checked by CLI11
 };
 
-void runRender(const RenderOptions& o) {
+// Samples per pixel when --spp is not given. `pt` needs many: each sample is one light path, and its
+// noise falls as 1/sqrt(spp). A cache's render casts no light paths: a sample is a camera ray and a
+// record lookup, so its samples only antialias what the camera sees (edges, textures) and, in smoke,
+// average the in-scattered radiance along the ray; the records' own noise does not fall with them.
+// docs/benchmarks.md: on the smoke corridor aric at 4 spp has the error of 64 spp at ~1/7 of the
+// time; the surface caches' equal-time rows on the Cornell box render at 16.
+int defaultSpp(const std::string& method, const Scene& scene) {
+  if (method == "pt") return 64;
+  return scene.media.empty() ? 16 : 4;
+}
+
+void runRender(const RenderOptions& in) {
+  RenderOptions o = in;
   requireExtension(o.out, ".exr", "--out");
   requireWritableOutput(o.out, "--out");
   if (!o.png.empty()) {
@@ -35,6 +47,7 @@ void runRender(const RenderOptions& o) {
   requireWritableOutput(o.stats, "--stats");
   requireWritableOutput(o.cache.records_png, "--records-png");
   Scene scene = loadScene(o.scene);
+  if (o.spp == 0) o.spp = defaultSpp(o.method, scene);
   Camera camera = scene.camera;
   if (o.width > 0) camera.width = o.width;
   if (o.height > 0) camera.height = o.height;
@@ -95,7 +108,10 @@ const CommandRegistration reg(10, [](CLI::App& app) {
   cmd->add_option("scene", o->scene, "Scene JSON (smokevis-scene/1)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--method", o->method, "Rendering method: pt (reference path tracer) or a cache (aric, mdic, hmdic)")
       ->capture_default_str();
-  cmd->add_option("--spp", o->spp, "Samples per pixel")->capture_default_str()->check(CLI::Range(1, 1 << 24));
+  cmd->add_option("--spp", o->spp,
+                  "Samples per pixel (default: 64 for pt; 16 for a cache, 4 for aric in a scene with smoke: a cache's "
+                  "samples cast no light paths, docs/rendering.md)")
+      ->check(CLI::Range(1, 1 << 24));
   cmd->add_option("--edge-spp", o->edge_spp,
                   "Cache renders: samples per pixel where a directly seen emitter's outline crosses it "
                   "(default -1: 16 x --spp, at most max(--spp, 1024); 0: none)")

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 #include <sys/wait.h>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -33,18 +34,30 @@ CliResult runCli(const std::string& args) {
 
 std::string tmp(const std::string& name) { return testing::TempDir() + "/smokevis_cmd_render_" + name; }
 
-// Point light of I cd at height h over a black floor (scene in mm to exercise the unit handling).
-std::string pointScene() {
-  const std::string f = tmp("point.json");
+// Point light of I cd at height h over a black floor (scene in mm to exercise the unit handling),
+// with `media` (a JSON array's items) around it.
+std::string floorScene(const std::string& name, const std::string& media, int width, int height) {
+  const std::string f = tmp(name);
   std::ofstream(f) << R"({
     "format": "smokevis-scene/1", "units": "mm",
     "materials": {"black": {"reflectance": {"constant": 0.0}}},
     "objects": [{"type": "quad", "material": "black",
                  "vertices": [[-5000, 0, -5000], [-5000, 0, 5000], [5000, 0, 5000], [5000, 0, -5000]]}],
     "lights": [{"type": "point", "position": [0, 2000, 0], "intensity": 300, "spectrum": {"illuminant": "A"}}],
-    "camera": {"position": [0, 1000, 4000], "look_at": [0, 0, 0], "vfov": 50, "width": 16, "height": 12}
-  })";
+    "media": [)" << media << R"(],
+    "camera": {"position": [0, 1000, 4000], "look_at": [0, 0, 0], "vfov": 50, "width": )"
+                   << width << R"(, "height": )" << height << "}\n  }";
   return f;
+}
+
+std::string pointScene() { return floorScene("point.json", "", 16, 12); }
+
+// The same floor and light inside a 4 m x 1.5 m x 4 m homogeneous haze.
+std::string hazeScene() {
+  return floorScene("haze.json",
+                    R"({"name": "haze", "bounds": {"min": [-2000, 0, -2000], "max": [2000, 1500, 2000]},
+                        "extinction": 0.45, "albedo": 0.5})",
+                    8, 6);
 }
 
 }  // namespace
@@ -109,17 +122,7 @@ TEST(CmdIlluminance, PointSourceInverseSquareThroughTheCli) {
 // `--volume-zone`: reaches the volume cache (STATS names the kind; spherical zones place records
 // of their own), and anything but the three kinds is refused naming the option and the kinds.
 TEST(CmdRender, VolumeZoneOptionReachesTheVolumeCache) {
-  const std::string scene = tmp("haze.json");
-  std::ofstream(scene) << R"({
-    "format": "smokevis-scene/1", "units": "mm",
-    "materials": {"black": {"reflectance": {"constant": 0.0}}},
-    "objects": [{"type": "quad", "material": "black",
-                 "vertices": [[-5000, 0, -5000], [-5000, 0, 5000], [5000, 0, 5000], [5000, 0, -5000]]}],
-    "lights": [{"type": "point", "position": [0, 2000, 0], "intensity": 300, "spectrum": {"illuminant": "A"}}],
-    "media": [{"name": "haze", "bounds": {"min": [-2000, 0, -2000], "max": [2000, 1500, 2000]},
-               "extinction": 0.45, "albedo": 0.5}],
-    "camera": {"position": [0, 1000, 4000], "look_at": [0, 0, 0], "vfov": 50, "width": 8, "height": 6}
-  })";
+  const std::string scene = hazeScene();
   const std::string common = "render " + scene + " --method aric --spp 1 --record-samples 16 --chi 0.3 --threads 2";
   std::map<std::string, double> records;
   for (const char* zone : {"", "adaptive", "sphere-min", "sphere-harmonic"}) {
@@ -141,6 +144,33 @@ TEST(CmdRender, VolumeZoneOptionReachesTheVolumeCache) {
   EXPECT_EQ(bad.rc, 2) << bad.out;
   for (const char* s : {"--volume-zone", "sphere", "adaptive", "sphere-min", "sphere-harmonic"})
     EXPECT_NE(bad.out.find(s), std::string::npos) << s << "\n" << bad.out;
+}
+
+// Without --spp the render takes the method's default: 64 for pt, whose samples are light paths; 16
+// for a cache, whose samples are camera rays and record lookups; 4 for aric in smoke. STATS says
+// which count was used, and an explicit --spp wins.
+TEST(CmdRender, DefaultSamplesPerPixelFollowTheMethod) {
+  struct Case {
+    std::string scene, args;
+    int spp;
+  };
+  const std::string point = pointScene(), haze = hazeScene();
+  const std::vector<Case> cases = {{point, "--method pt", 64},
+                                   {point, "--method aric --record-samples 16", 16},
+                                   {point, "--method hmdic --record-samples 16", 16},
+                                   {haze, "--method aric --record-samples 16 --chi 0.3", 4},
+                                   {haze, "--method aric --record-samples 16 --chi 0.3 --spp 3", 3}};
+  for (const Case& c : cases) {
+    const std::string stats = tmp("default_spp.json");
+    std::filesystem::remove(stats);
+    const CliResult r = runCli("render " + c.scene + " " + c.args + " --width 8 --height 6 --threads 2 --out " +
+                               tmp("default_spp.exr") + " --stats " + stats);
+    ASSERT_EQ(r.rc, 0) << c.args << "\n" << r.out;
+    std::ifstream f(stats);
+    const auto j = nlohmann::json::parse(f);
+    EXPECT_EQ(j["spp"], c.spp) << c.scene << " " << c.args;
+    EXPECT_NE(r.out.find(std::to_string(c.spp) + " spp"), std::string::npos) << r.out;
+  }
 }
 
 TEST(CmdRender, BadInputExitsWithCode2AndAClearMessage) {
