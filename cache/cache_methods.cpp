@@ -11,10 +11,15 @@ namespace smokevis {
 // was most of the smoke corridor's error away from the emitters (0.19 -> 0.12 with 1024), at about
 // 1.5 s more of a ~25 s fill that the volume records dominate.
 constexpr int kMediumSurfaceSampleFactor = 4;
+// [choice] docs/method.md "Surface records in smoke": and their rho test checks against this fraction
+// of --rho. Their irradiance is mostly the smoke's in-scattering, which falls off steeply beside a
+// luminaire in the smoke layer; at the full rho the ceiling records there extrapolated it (+14 % on
+// the smoke corridor's ceiling beside the near panel, mean of 18 renders), at half of it +3 %.
+constexpr float kMediumSurfaceRhoFactor = 0.5f;
 
 AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed) {
   AricSettings s;
-  s.rho = float(p.rho);
+  s.rho = float(p.rho) * (scene.media.empty() ? 1.0f : kMediumSurfaceRhoFactor);
   s.alpha_max = float(p.alpha_max_deg) * kPi / 180.0f;
   defaultRadii(scene, p.rmin, p.rmax, &s.rmin, &s.rmax);
   s.samples = std::max(12, p.record_samples) * (scene.media.empty() ? 1 : kMediumSurfaceSampleFactor);

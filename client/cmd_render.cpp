@@ -127,7 +127,7 @@ const CommandRegistration reg(10, [](CLI::App& app) {
   cmd->add_option("--exposure", o->exposure, "PNG exposure in stops (scale 2^EV on cd/m^2); default: auto (99th percentile -> 1)");
   cmd->add_option("--stats", o->stats, "Write run statistics as JSON");
   auto* g = cmd->add_option_group("cache", "Cache parameters (methods aric, mdic, hmdic)");
-  g->add_option("--rho", o->cache.rho, "ARIC illumination-change tolerance (relative)")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
+  g->add_option("--rho", o->cache.rho, "ARIC illumination-change tolerance (relative; surface records in a scene with smoke: half of it)")->capture_default_str()->check(CLI::Range(1e-6, 10.0));
   g->add_option("--alpha-max", o->cache.alpha_max_deg, "Largest normal deviation a record accepts, degrees")->capture_default_str()->check(CLI::Range(0.0, 90.0));
   g->add_option("--rmin", o->cache.rmin, "Smallest record zone, m (< 0: from the scene size)")->capture_default_str();
   g->add_option("--rmax", o->cache.rmax, "Largest record zone, m (< 0: from the scene size)")->capture_default_str();

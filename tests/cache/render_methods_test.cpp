@@ -1,10 +1,11 @@
 // The method entry points (cache/render_methods.h) on scenes with smoke: `smokevis illuminance
 // --method aric --time T` sees the smoke at T, and the surface-only Ward baselines refuse such scenes
-// instead of ignoring the medium.
+// instead of ignoring the medium; the surface records' settings in smoke (cache/cache_methods.cpp).
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "cache/cache_state.h"
 #include "cache/render_methods.h"
 #include "core/error.h"
 #include "tests/cache/volume_test_scenes.h"
@@ -102,4 +103,20 @@ TEST(RenderWithMethod, RenderAndIlluminanceShareTheSurfaceRecords) {
   const MethodResult later = renderWithMethod("aric", sc, tracer, cam, rs, p, state.get());
   EXPECT_EQ(later.stats["records_reused"].get<size_t>(), 0u);
   EXPECT_GT(later.stats["surface_records_created"].get<size_t>(), 0u);
+}
+
+// docs/method.md "Surface records in smoke": with media, a surface record traces 4 x --record-samples
+// paths and its rho test checks against half of --rho; without media both are the user's.
+TEST(AricSettings, SurfaceRecordsInSmokeTightenRhoAndSampleMore) {
+  CacheParams p;
+  p.rho = 0.2;
+  p.record_samples = 100;
+  const Scene smoke = smokeRoomKeyframed(8, {0.0f}, {0.5f});
+  Scene clear = smoke;
+  clear.media.clear();
+  const AricSettings s = aricSettingsFor(smoke, p, 1), c = aricSettingsFor(clear, p, 1);
+  EXPECT_FLOAT_EQ(c.rho, 0.2f);
+  EXPECT_EQ(c.samples, 100);
+  EXPECT_FLOAT_EQ(s.rho, 0.1f);
+  EXPECT_EQ(s.samples, 400);
 }
