@@ -133,6 +133,10 @@ Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Ca
                                Spectrum L(0.0f);
                                tc.emitter = h.hit.light >= 0;
                                if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
+                               if (!reflectsLight(scene, h.hit)) {
+                                 *out = L;
+                                 return true;
+                               }
                                Spectrum e;
                                if (!E(h, sampler, &tc.rays, &e)) {
                                  ++tc.misses;

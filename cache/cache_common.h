@@ -36,6 +36,12 @@ struct PrimaryHit {
   bool valid = false;
 };
 PrimaryHit tracePrimary(const RayTracer& tracer, const Ray& ray);
+// Whether the hit's material reflects any light. A black surface's radiance is its emission alone
+// (L = rho/pi E + L_e with rho = 0), so the caches neither place camera records on it nor look one
+// up there: a scene pays for records only where they show.
+inline bool reflectsLight(const Scene& scene, const SurfaceHit& h) {
+  return h.material < scene.materials.size() && !scene.materials[h.material].reflectance.isBlack();
+}
 // 1 for the camera's pixels within `margin` pixels of a pixel whose centre ray sees an emitter,
 // else 0 (row-major): those pixels' error against a reference is mostly the camera samples'
 // antialiasing of the emitter's edge, the same for every method, so the caches' benchmarks and
@@ -84,7 +90,7 @@ auto pixelCentreCandidates(const RayTracer& tracer, const Camera& camera, FloorF
     c.rays = 1;
     const int W = camera.width;
     const PrimaryHit h = tracePrimary(tracer, camera.generateRay(float(pix % W) + 0.5f, float(pix / W) + 0.5f));
-    if (!h.valid) return c;
+    if (!h.valid || !reflectsLight(tracer.scene(), h.hit)) return c;
     c.p = h.hit.p;
     c.n = h.n;
     c.floor = floor(h.hit.t);
@@ -107,7 +113,7 @@ auto renderSampleCandidates(const RayTracer& tracer, const Camera& camera, const
     Sampler sampler(rs.seed);
     const Ray ray = cameraSampleRay(camera, basis, sampler, int(pix % W), int(pix / W), s, spp);
     const PrimaryHit h = tracePrimary(tracer, ray);
-    if (!h.valid) return c;
+    if (!h.valid || !reflectsLight(tracer.scene(), h.hit)) return c;
     c.p = h.hit.p;
     c.n = h.n;
     c.floor = floor(h.hit.t);

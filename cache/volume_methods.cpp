@@ -47,9 +47,8 @@ Image renderFromRecords(const Scene& scene, const AricCache& surf, const VolumeC
   const SurfaceTermFn surface = [&](const SurfaceHit& h, const Vec3& n, const Vec3& wo, TrackingRng&, uint64_t*) {
     Spectrum L(0.0f);
     if (h.light >= 0) L += areaRadiance(scene.lights[h.light], h.ng, wo);
-    if (h.material >= scene.materials.size()) return L;
+    if (!reflectsLight(scene, h)) return L;
     const Spectrum& rho = scene.materials[h.material].reflectance;
-    if (rho.isBlack()) return L;
     Spectrum E(0.0f);
     if (!surf.lookup(h.p, n, &E) && !surf.lookupRelaxed(h.p, n, &E)) {
       ++misses;

@@ -1,8 +1,13 @@
-// cache/cache_common.h: the pixels near emitters that the caches' benchmarks and tests leave out.
+// cache/cache_common.h: the pixels near emitters that the caches' benchmarks and tests leave out;
+// no records on black surfaces.
 #include "cache/cache_common.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
+#include "cache/cache_state.h"
 #include "tests/common/test_scenes.h"
 
 namespace smokevis {
@@ -35,6 +40,66 @@ TEST(CacheCommon, PixelsNearEmittersMarkTheLightAndTwoPixelsAroundIt) {
   int n0 = 0;
   for (uint8_t v : exact) n0 += v;
   EXPECT_EQ(n0, sees);
+}
+
+// A black surface's radiance is its emission: no surface cache places a camera record on it, and its
+// pixels are exactly black; ARIC's render does not look one up there (which would count misses,
+// the wall having no records); the other walls are lit.
+TEST(CacheCommon, NoRecordsOnBlackSurfaces) {
+  Scene s = testing::smallCornellLikeBox(16, 16);
+  s.materials[1].reflectance = Spectrum(0.0f);  // the red wall, x = 0, only it
+  const RayTracer tracer(s);
+  tbb::task_arena arena(2);
+  CacheParams p;
+  p.record_samples = 64;
+  RenderSettings rs;
+  rs.spp = 2;
+  int on_wall = 0, lit = 0;
+  std::vector<int> wall_pixels;
+  for (int pix = 0; pix < 16 * 16; ++pix) {
+    SurfaceHit h;
+    if (tracer.intersect(s.camera.generateRay(float(pix % 16) + 0.5f, float(pix / 16) + 0.5f), &h) && h.material == 1 &&
+        h.p.x < 1e-3f)
+      wall_pixels.push_back(pix);
+  }
+  ASSERT_GT(wall_pixels.size(), 10u) << "the view must see the black wall";
+  auto check = [&](const char* name, const auto& records, const Image& img, const CacheRenderStats& st) {
+    ASSERT_GT(records.size(), 0u) << name;
+    for (const auto& R : records) on_wall += R.p.x < 1e-3f;
+    EXPECT_EQ(on_wall, 0) << name << ": a record on the black wall";
+    if (std::string(name) == "aric") {
+      EXPECT_EQ(st.misses, 0u);
+    }
+    for (int pix : wall_pixels) {
+      // Interior pixels only: an edge pixel's samples may also hit the neighbouring walls.
+      const int x = pix % 16, y = pix / 16;
+      bool interior = true;
+      for (int q : {pix - 1, pix + 1, pix - 16, pix + 16})
+        interior = interior && std::find(wall_pixels.begin(), wall_pixels.end(), q) != wall_pixels.end();
+      if (interior) {
+        EXPECT_EQ(photometric(img.at(x, y)), 0.0) << name << " pixel " << x << "," << y;
+      }
+    }
+    for (const Spectrum& L : img.pixels) lit += photometric(L) > 0;
+    EXPECT_GT(lit, 16 * 16 / 2) << name;
+  };
+  {
+    AricCache c(s, aricSettingsFor(s, p, 3));
+    AricCreateStats cs;
+    c.fillFromCamera(s, tracer, s.camera, arena, &cs);
+    c.fillFromRenderSamples(s, tracer, s.camera, rs, arena, &cs);
+    CacheRenderStats st;
+    check("aric", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st);
+  }
+  for (WardVariant v : {WardVariant::MDIC, WardVariant::HMDIC}) {
+    on_wall = lit = 0;
+    WardCache c(s, wardSettingsFor(s, p, 3, v));
+    uint64_t rays = 0;
+    c.fillFromCamera(s, tracer, s.camera, arena, &rays);
+    c.fillFromRenderSamples(s, tracer, s.camera, rs, arena, &rays);
+    CacheRenderStats st;
+    check(v == WardVariant::MDIC ? "mdic" : "hmdic", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st);
+  }
 }
 
 }  // namespace
