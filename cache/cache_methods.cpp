@@ -14,7 +14,8 @@ constexpr int kMediumSurfaceSampleFactor = 4;
 // [choice] docs/method.md "Surface records in smoke": and their rho test checks against this fraction
 // of --rho. Their irradiance is mostly the smoke's in-scattering, which falls off steeply beside a
 // luminaire in the smoke layer; at the full rho the ceiling records there extrapolated it (+14 % on
-// the smoke corridor's ceiling beside the near panel, mean of 18 renders), at half of it +3 %.
+// the smoke corridor's ceiling beside the near panel, mean of 6 renders), at half of it +5.5 %
+// (6 renders); away from the emitters relRMSE 0.101 -> 0.083 over 6 seeds, fill +11-13 %.
 constexpr float kMediumSurfaceRhoFactor = 0.5f;
 
 AricSettings aricSettingsFor(const Scene& scene, const CacheParams& p, uint64_t seed) {

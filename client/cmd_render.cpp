@@ -29,8 +29,8 @@ struct RenderOptions {
 // noise falls as 1/sqrt(spp). A cache's render casts no light paths: a sample is a camera ray and a
 // record lookup, so its samples only antialias what the camera sees (edges, textures) and, in smoke,
 // average the in-scattered radiance along the ray; the records' own noise does not fall with them.
-// docs/benchmarks.md: on the smoke corridor aric at 4 spp has the error of 64 spp at ~1/7 of the
-// time; the surface caches' equal-time rows on the Cornell box render at 16.
+// docs/benchmarks.md "Default samples per pixel": on the smoke corridor aric at 4 spp is within 3 % of
+// 64 spp's error at 1/4 of the time; on the Cornell box ARIC at 16 spp is within 1 % of 64 spp's.
 int defaultSpp(const std::string& method, const Scene& scene) {
   if (method == "pt") return 64;
   return scene.media.empty() ? 16 : 4;
