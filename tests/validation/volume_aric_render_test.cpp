@@ -16,9 +16,9 @@ namespace {
 using testing::meanLuminance;
 using testing::relRmseLuminance;
 constexpr int kRefSpp = 2048;
-// Measured (16x16, 4 spp vs 2048 spp): mean +0.2%, relRMSE 6.7% (+3.4%, 7.8% before the volume
-// records' near field, docs/method.md)
-// (pt noise included).
+// Measured (16x16, 4 spp vs 2048 spp, pt noise included): mean -0.3%, relRMSE 6.5% with the surface
+// records at half rho in smoke (+0.2%, 6.7% before; +3.4%, 7.8% before the volume records' near
+// field, docs/method.md).
 constexpr double kMeanTol = 0.05, kRmseTol = 0.10;
 
 
