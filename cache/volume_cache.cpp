@@ -107,10 +107,9 @@ constexpr float kNearFieldSpacing = 1.0f;
 constexpr float kFrozenTauShare = 0.05f;
 
 // [choice] docs/method.md "Placement": the probe's transmittance to its light samples is marched
-// in steps of 4 voxels, not half a voxel. The probe only ranks a fill ray's steps (and is floored);
-// its marches were most of the volume fill at one fill ray per pixel (0.5 -> 2 voxels: the same
-// records; 2 -> 4: volume fill -8 to -11 % on the smoke corridor, the same error over 6 seeds).
-constexpr float kProbeStepVoxels = 4.0f;
+// in steps of 2 voxels, not half a voxel. The probe only ranks a fill ray's steps (and is floored);
+// its marches were most of the volume fill at one fill ray per pixel.
+constexpr float kProbeStepVoxels = 2.0f;
 
 struct SourceSet {
   std::vector<EqSource> src;
