@@ -19,7 +19,7 @@
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
 //                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N] [--pt-spps 4,16,64]
-//                  [--render-repeats N]
+//                  [--render-repeats N] [--seeds 11[,S...]]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
@@ -35,7 +35,10 @@
 // renders N times from its records and reports the median render time (renders of ~0.1 s are too
 // short to time once); --cache-spp: the caches' render samples per pixel, default 16; a list (e.g.
 // 1,2,4) runs the zone sweep's rows at each (settings "... spp=N"), the other scenes' rows at the
-// first. The reference is also written as a PNG preview, OUT/ref_<scene>.png.)
+// first; --seeds: the zone sweep's cache rows render with each of these seeds (default 11; settings
+// "... seed=S"), and on the corridors each setting's equal-time ratios are summarised over them
+// (median, range, how many <= 1/3; the pt rows stay at seed 11). The reference is also written as
+// a PNG preview, OUT/ref_<scene>.png.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -73,6 +76,7 @@ struct Row {
   double records = 0, fill = 0, render = 0, total = 0, err = 0, err_ne = 0;
   double volume_records = 0, memory = 0, volume_record_bytes = 0, chi = 0;
   double knob = 0;  // volume-zone sweep: rho of the adaptive zones, a of the spheres
+  std::string group;  // zone sweep with several --seeds: the setting without its seed
   // Corridor scenes, ARIC rows: pt's relRMSE at this row's total time (whole image, away from
   // emitters), how it was read ("interpolated" / "extrapolated"; empty: not computed).
   double pt_err = 0, pt_err_ne = 0;
@@ -217,6 +221,7 @@ int main(int argc, char** argv) {
   float time = 0;         // the smoke's simulation time (s)
   int record_samples = CacheParams{}.record_samples;
   int render_repeats = 1;  // cache rows: median render time of this many renders from the same records
+  std::string seed_list = "11";  // the zone sweep's cache rows, one row per seed
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -235,6 +240,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--ward-a")) ward_as = argv[i + 1];
     if (!std::strcmp(argv[i], "--render-repeats")) render_repeats = std::max(1, std::atoi(argv[i + 1]));
     if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--seeds")) seed_list = argv[i + 1];
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
     std::vector<std::string> v;
@@ -253,6 +259,9 @@ int main(int argc, char** argv) {
   std::vector<int> cache_spps;
   for (double v : numbers(cache_spp_list)) cache_spps.push_back(std::max(1, int(v)));
   const int cache_spp = cache_spps.at(0);  // the cornell / spot / office rows
+  std::vector<uint64_t> seeds;
+  for (double v : numbers(seed_list)) seeds.push_back(uint64_t(std::max(0.0, v)));
+  if (seeds.empty()) seeds.push_back(11);
   const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
   const std::vector<std::string> scene_list = words(scenes), method_list = words(methods);
   std::vector<Row> rows;
@@ -348,9 +357,11 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     };
     auto run = [&](const std::string& m, const std::string& setting, int spp, CacheParams p,
-                   const std::string& series = "", double knob = 0) {
+                   const std::string& series = "", double knob = 0, uint64_t seed = 11,
+                   const std::string& group = "") {
       RenderSettings r = rs;
       r.spp = spp;
+      r.seed = seed;
       // --render-repeats: the cache rows render again from the records they hold (the repeats'
       // fills find every candidate covered) and report the median render time.
       auto state = makeCacheState();
@@ -370,6 +381,7 @@ int main(int argc, char** argv) {
       row.volume_record_bytes = res.stats.value("bytes_per_volume_record", 0.0);
       row.chi = p.chi;
       row.knob = knob;
+      row.group = group;
       row.fill = res.stats.value("fill_seconds", 0.0);
       row.render = median(renders);
       row.total = res.stats.value("wall_seconds", 0.0) - first_render + row.render;
@@ -440,7 +452,8 @@ int main(int argc, char** argv) {
       for (VolumeZone z : kVolumeZones)
         for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
           for (double chi : chi_values)
-            for (int spp : cache_spps) {
+            for (int spp : cache_spps)
+              for (uint64_t seed : seeds) {
             CacheParams p;
             p.record_samples = record_samples;
             p.chi = chi;
@@ -448,13 +461,37 @@ int main(int argc, char** argv) {
             (z == VolumeZone::Adaptive ? p.rho : p.a) = knob;
             p.volume_zone = z;
             const std::string series = z == VolumeZone::Adaptive ? "aric" : std::string("aric-") + volumeZoneName(z);
-            run("aric",
+            const std::string setting =
                 std::string(volumeZoneName(z)) + (z == VolumeZone::Adaptive ? " rho=" : " a=") +
-                    std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5) +
-                    (cache_spps.size() > 1 ? " spp=" + std::to_string(spp) : std::string()),
-                spp, p, series, knob);
+                std::to_string(knob).substr(0, 4) + " chi=" + std::to_string(chi).substr(0, 5) +
+                (cache_spps.size() > 1 ? " spp=" + std::to_string(spp) : std::string());
+            run("aric", setting + (seeds.size() > 1 ? " seed=" + std::to_string(seed) : std::string()), spp, p, series,
+                knob, seed, setting);
           }
       if (corridor) equalTime();
+      // --seeds: each setting's equal-time ratios over the seeds (the pt rows are seed 11's).
+      if (corridor && seeds.size() > 1) {
+        std::vector<std::string> groups;
+        for (const Row& r : rows)
+          if (r.scene == name && !r.group.empty() && std::find(groups.begin(), groups.end(), r.group) == groups.end())
+            groups.push_back(r.group);
+        for (const std::string& g : groups) {
+          std::vector<double> whole, away, err_ne;
+          for (const Row& r : rows)
+            if (r.scene == name && r.group == g) {
+              whole.push_back(r.err / r.pt_err);
+              away.push_back(r.err_ne / r.pt_err_ne);
+              err_ne.push_back(r.err_ne);
+            }
+          const auto [amin, amax] = std::minmax_element(away.begin(), away.end());
+          const auto [wmin, wmax] = std::minmax_element(whole.begin(), whole.end());
+          const long under = std::count_if(away.begin(), away.end(), [](double v) { return v <= 1.0 / 3.0; });
+          std::printf("%-9s over %zu seeds %-32s ARIC/pt whole median %.3f (%.3f-%.3f); away median %.3f (%.3f-%.3f), "
+                      "%ld of %zu <= 0.333; away relRMSE median %.4f\n",
+                      name.c_str(), away.size(), g.c_str(), median(whole), *wmin, *wmax, median(away), *amin, *amax,
+                      under, away.size(), median(err_ne));
+        }
+      }
       // Records at equal error: for each adaptive point, the fewest records each spherical kind
       // needs for that relRMSE, over all its settings and at each a, and adaptive / sphere (issue 7's
       // target: <= 2/3 against sphere-harmonic).
