@@ -76,14 +76,16 @@ void validateCacheParams(const CacheParams& p) { validate(p); }
 
 // The key names what shapes the surface records and nothing else (not Ward's a, not chi, not the
 // volume zones), so that renderCached, irradianceCached and renderAricWithMedia share one cache. In
-// a scene with media the records' paths see the smoke at settings.time, and the key says which.
+// a scene with media the records' paths see the smoke at settings.time, and the key says which. It
+// also names the rho and sample count the records are made with (in smoke: a fraction / multiple of
+// the parameters), so that a snapshot of records made under other factors is not taken for these.
 AricCache& aricOf(CacheState& st, const Scene& scene, const CacheParams& p, const RenderSettings& settings) {
+  AricSettings as = aricSettingsFor(scene, p, settings.seed);
   std::ostringstream o;
   o << "aric " << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' ' << p.record_samples << ' '
-    << settings.seed << smokeStateKey(scene, settings.time);
+    << settings.seed << " surface " << as.rho << ' ' << as.samples << smokeStateKey(scene, settings.time);
   const std::string k = o.str();
   if (!st.aric || st.aric_key != k) {
-    AricSettings as = aricSettingsFor(scene, p, settings.seed);
     if (!scene.media.empty()) as.time = settings.time;
     st.aric = std::make_unique<AricCache>(scene, as);
     st.aric_key = k;

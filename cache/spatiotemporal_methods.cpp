@@ -18,6 +18,8 @@ std::string temporalKey(const Scene& scene, const RayTracer& tracer, const Cache
   o << "spatio-temporal " << p.rho << ' ' << p.alpha_max_deg << ' ' << p.rmin << ' ' << p.rmax << ' '
     << p.record_samples << ' ' << p.chi << ' ' << p.grow_lifetimes << ' ' << rs.seed << ' ' << rs.spp << ' ' << static_cast<const void*>(&scene)
     << ' ' << static_cast<const void*>(&tracer) << volumeZoneKeyToken(p.volume_zone, p.a);
+  const AricSettings as = aricSettingsFor(scene, p, rs.seed);  // the surface records' own rho / samples
+  o << " surface " << as.rho << ' ' << as.samples;
   return o.str();
 }
 
