@@ -36,8 +36,7 @@ int defaultSpp(const std::string& method, const Scene& scene) {
   return scene.media.empty() ? 16 : 4;
 }
 
-void runRender(const RenderOptions& in) {
-  RenderOptions o = in;
+void runRender(const RenderOptions& o) {
   requireExtension(o.out, ".exr", "--out");
   requireWritableOutput(o.out, "--out");
   if (!o.png.empty()) {
@@ -47,7 +46,7 @@ void runRender(const RenderOptions& in) {
   requireWritableOutput(o.stats, "--stats");
   requireWritableOutput(o.cache.records_png, "--records-png");
   Scene scene = loadScene(o.scene);
-  if (o.spp == 0) o.spp = defaultSpp(o.method, scene);
+  const int spp = o.spp > 0 ? o.spp : defaultSpp(o.method, scene);
   Camera camera = scene.camera;
   if (o.width > 0) camera.width = o.width;
   if (o.height > 0) camera.height = o.height;
@@ -57,7 +56,7 @@ void runRender(const RenderOptions& in) {
     camera.width = std::max(1, int(std::lround(double(o.height) * scene.camera.width / scene.camera.height)));
   const RayTracer tracer(scene);
   RenderSettings rs;
-  rs.spp = o.spp;
+  rs.spp = spp;
   rs.edge_spp = o.edge_spp;
   rs.seed = o.seed;
   rs.threads = o.threads;
@@ -73,7 +72,7 @@ void runRender(const RenderOptions& in) {
   st["spectral_bands"] = kSpectrumBands;
   st["width"] = camera.width;
   st["height"] = camera.height;
-  st["spp"] = o.spp;
+  st["spp"] = spp;
   st["seed"] = o.seed;
   st["threads"] = o.threads;
   st["time"] = o.time;
@@ -98,7 +97,7 @@ void runRender(const RenderOptions& in) {
     if (!f) throw UsageError("--stats " + o.stats + ": cannot write");
   }
   std::cout << "wrote " << o.out << (o.png.empty() ? "" : " and " + o.png) << (o.stats.empty() ? "" : " and " + o.stats)
-            << " (" << camera.width << "x" << camera.height << ", " << o.spp << " spp, " << o.method << ", "
+            << " (" << camera.width << "x" << camera.height << ", " << spp << " spp, " << o.method << ", "
             << wall << " s)\n";
 }
 

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <string>
 
 #include "cache/cache_state.h"
 #include "tests/common/test_scenes.h"
@@ -63,12 +62,14 @@ TEST(CacheCommon, NoRecordsOnBlackSurfaces) {
       wall_pixels.push_back(pix);
   }
   ASSERT_GT(wall_pixels.size(), 10u) << "the view must see the black wall";
-  auto check = [&](const char* name, const auto& records, const Image& img, const CacheRenderStats& st) {
+  // expect_no_misses: ARIC (the Ward caches may miss elsewhere in the image).
+  auto check = [&](const char* name, const auto& records, const Image& img, const CacheRenderStats& st,
+                   bool expect_no_misses) {
     ASSERT_GT(records.size(), 0u) << name;
     for (const auto& R : records) on_wall += R.p.x < 1e-3f;
     EXPECT_EQ(on_wall, 0) << name << ": a record on the black wall";
-    if (std::string(name) == "aric") {
-      EXPECT_EQ(st.misses, 0u);
+    if (expect_no_misses) {
+      EXPECT_EQ(st.misses, 0u) << name;
     }
     for (int pix : wall_pixels) {
       // Interior pixels only: an edge pixel's samples may also hit the neighbouring walls.
@@ -89,7 +90,7 @@ TEST(CacheCommon, NoRecordsOnBlackSurfaces) {
     c.fillFromCamera(s, tracer, s.camera, arena, &cs);
     c.fillFromRenderSamples(s, tracer, s.camera, rs, arena, &cs);
     CacheRenderStats st;
-    check("aric", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st);
+    check("aric", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st, true);
   }
   for (WardVariant v : {WardVariant::MDIC, WardVariant::HMDIC}) {
     on_wall = lit = 0;
@@ -98,7 +99,8 @@ TEST(CacheCommon, NoRecordsOnBlackSurfaces) {
     c.fillFromCamera(s, tracer, s.camera, arena, &rays);
     c.fillFromRenderSamples(s, tracer, s.camera, rs, arena, &rays);
     CacheRenderStats st;
-    check(v == WardVariant::MDIC ? "mdic" : "hmdic", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st);
+    check(v == WardVariant::MDIC ? "mdic" : "hmdic", c.records(), c.render(s, tracer, s.camera, rs, arena, &st), st,
+          false);
   }
 }
 
