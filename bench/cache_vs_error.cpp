@@ -19,7 +19,7 @@
 //                  [--scenes cornell,spot,office,haze,corridor,corridor2] [--chis 0.15,0.05,0.01]
 //                  [--sphere-a 0.2,0.5,1] [--rhos 0.1] [--rmax R] [--methods pt,aric,mdic,hmdic] [--time T]
 //                  [--ward-direct 64,256] [--ward-a 0.6,0.4,0.25,0.15,0.1] [--record-samples N] [--pt-spps 4,16,64]
-//                  [--render-repeats N] [--seeds 11[,S...]]
+//                  [--render-repeats N] [--seeds 11[,S...]] [--zones adaptive,sphere-min,sphere-harmonic]
 // (zone sweep: the adaptive zones at every rho x chi, the spheres at every a x chi, a = Ward's
 // accuracy, radius a R; "records at equal error" is read along each kind's Pareto frontier;
 // --rmax: the zones' clamp in metres for the sweep, CacheParams::rmax, default from the scene's size;
@@ -38,7 +38,7 @@
 // first; --seeds: the zone sweep's cache rows render with each of these seeds (default 11; settings
 // "... seed=S"), and on the corridors each setting's equal-time ratios are summarised over them
 // (median, range, how many <= 1/3; the pt rows stay at seed 11). The reference is also written as
-// a PNG preview, OUT/ref_<scene>.png.)
+// a PNG preview, OUT/ref_<scene>.png; --zones: which zone kinds the sweep runs, default all three.)
 #include <algorithm>
 #include <array>
 #include <chrono>
@@ -222,6 +222,7 @@ int main(int argc, char** argv) {
   int record_samples = CacheParams{}.record_samples;
   int render_repeats = 1;  // cache rows: median render time of this many renders from the same records
   std::string seed_list = "11";  // the zone sweep's cache rows, one row per seed
+  std::string zone_list = "adaptive,sphere-min,sphere-harmonic";  // the zone sweep's kinds
   for (int i = 1; i + 1 < argc; i += 2) {
     if (!std::strcmp(argv[i], "--size")) size = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--ref-spp")) ref_spp = std::atoi(argv[i + 1]);
@@ -241,6 +242,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--render-repeats")) render_repeats = std::max(1, std::atoi(argv[i + 1]));
     if (!std::strcmp(argv[i], "--record-samples")) record_samples = std::atoi(argv[i + 1]);
     if (!std::strcmp(argv[i], "--seeds")) seed_list = argv[i + 1];
+    if (!std::strcmp(argv[i], "--zones")) zone_list = argv[i + 1];
   }
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
     std::vector<std::string> v;
@@ -262,6 +264,16 @@ int main(int argc, char** argv) {
   std::vector<uint64_t> seeds;
   for (double v : numbers(seed_list)) seeds.push_back(uint64_t(std::max(0.0, v)));
   if (seeds.empty()) seeds.push_back(11);
+  std::vector<VolumeZone> zone_kinds;
+  for (const std::string& w : words(zone_list)) {
+    const std::optional<VolumeZone> z = parseVolumeZone(w);
+    if (!z) {
+      std::fprintf(stderr, "cache_vs_error: --zones: unknown zone kind '%s' (expected %s)\n", w.c_str(),
+                   kVolumeZoneNames);
+      return 2;
+    }
+    zone_kinds.push_back(*z);
+  }
   const std::vector<double> chi_values = numbers(chis), a_values = numbers(sphere_as), rho_values = numbers(rhos);
   const std::vector<std::string> scene_list = words(scenes), method_list = words(methods);
   std::vector<Row> rows;
@@ -449,7 +461,7 @@ int main(int argc, char** argv) {
       if (!corridor)
         for (int spp : {64, 256, 1024}) run("pt", "spp=" + std::to_string(spp), spp, CacheParams{});
       // Adaptive zones over rho x chi (rho cuts their axes), spheres over a x chi (radius a R).
-      for (VolumeZone z : kVolumeZones)
+      for (VolumeZone z : zone_kinds)
         for (double knob : z == VolumeZone::Adaptive ? rho_values : a_values)
           for (double chi : chi_values)
             for (int spp : cache_spps)
