@@ -75,6 +75,7 @@ std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTrac
     uint64_t r = 0, rej = 0;
     std::array<double, kSpectrumBands> acc{};
     double sum = 0, sum2 = 0;
+    int64_t nonzero = 0;
     for (int s = 0; s < N; ++s) {
       sampler.startStream(hashCombine(0x5e4503ull, i), uint32_t(s));
       const Spectrum E = pt.irradianceSample(sensors[i].p, n, sampler, &r);
@@ -86,6 +87,7 @@ std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTrac
       const double lux = photometric(E);
       sum += lux;
       sum2 += lux * lux;
+      nonzero += lux > 0;
     }
     SensorResult& res = out[i];
     for (int b = 0; b < kSpectrumBands; ++b) res.irradiance[b] = float(acc[b] / N);
@@ -93,6 +95,7 @@ std::vector<SensorResult> irradiancePathTraced(const Scene& scene, const RayTrac
     const double mean = sum / N;
     const double var = N > 1 ? std::max(0.0, (sum2 - N * mean * mean) / (N - 1)) : 0.0;
     res.lux_stderr = std::sqrt(var / N);
+    res.samples_nonzero = nonzero;
     rays += r;
     rejected += rej;
   };

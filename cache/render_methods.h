@@ -55,6 +55,9 @@ struct SensorResult {
   Spectrum irradiance;   // W m^-2 nm^-1
   double lux = 0;        // photometric(irradiance)
   double lux_stderr = 0; // standard error of lux (0 where the method gives none)
+  // pt: how many of the N samples carried light (lux > 0). 0 means no path reached the sensor, so
+  // lux = 0 ± 0 says "below what N samples resolve", not "dark". -1: the method does not count them.
+  int64_t samples_nonzero = -1;
 };
 std::vector<SensorResult> irradianceWithMethod(const std::string& method, const Scene& scene,
                                                const RayTracer& tracer, const std::vector<Sensor>& sensors,

@@ -89,11 +89,24 @@ void runIlluminance(const IlluminanceOptions& o) {
   const auto res = irradianceWithMethod(o.method, scene, tracer, sensors, o.samples, rs, o.cache, state.get(), &st);
   std::ofstream f(o.out);
   if (!f) throw UsageError("--out " + o.out + ": cannot write");
-  f << "x,y,z,nx,ny,nz,lux,lux_stderr\n" << std::setprecision(9);
+  f << "x,y,z,nx,ny,nz,lux,lux_stderr,samples_nonzero\n" << std::setprecision(9);
+  std::vector<size_t> unreached;  // sensors no sample carried light to
   for (size_t i = 0; i < sensors.size(); ++i) {  // the input row as given, then the results
     std::string row = rows[i];
     row.erase(row.find_last_not_of(" \t") + 1);
-    f << row << ',' << res[i].lux << ',' << res[i].lux_stderr << '\n';
+    f << row << ',' << res[i].lux << ',' << res[i].lux_stderr << ',';
+    if (res[i].samples_nonzero >= 0) f << res[i].samples_nonzero;  // empty: the method does not count them
+    f << '\n';
+    if (res[i].samples_nonzero == 0) unreached.push_back(i);
+  }
+  if (!unreached.empty()) {
+    std::string which;
+    for (size_t k = 0; k < unreached.size() && k < 8; ++k) which += (k ? ", " : "") + std::to_string(unreached[k] + 1);
+    if (unreached.size() > 8) which += ", ...";
+    std::cerr << "warning: " << unreached.size() << " of " << sensors.size() << " sensors (number " << which
+              << " in " << o.sensors << ") got no light in any of their " << o.samples
+              << " samples: their 0 +- 0 lux is below what that many samples resolve (e.g. behind dense smoke), "
+                 "not a measured darkness; raise --samples to resolve it\n";
   }
   if (!o.stats.empty()) {
     std::ofstream sf(o.stats);
@@ -108,7 +121,7 @@ const CommandRegistration reg(20, [](CLI::App& app) {
   auto* cmd = app.add_subcommand("illuminance", "Illuminance (lux) and its standard error at sensor points");
   cmd->add_option("scene", o->scene, "Scene JSON (smokevis-scene/1)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--sensors", o->sensors, "CSV rows x,y,z,nx,ny,nz in scene units")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", o->out, "Output CSV: the sensor columns plus lux, lux_stderr")->required();
+  cmd->add_option("--out", o->out, "Output CSV: the sensor columns plus lux, lux_stderr, samples_nonzero")->required();
   cmd->add_option("--samples", o->samples, "Irradiance samples per sensor")->capture_default_str()->check(CLI::Range(1, 1 << 26));
   cmd->add_option("--method", o->method, "pt (path traced) or a cache")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Random seed")->capture_default_str();

@@ -38,9 +38,18 @@ void printVisibilitySummary(const nlohmann::json& v, const std::string& out) {
     for (const char* metric : {"classic", "rendered"}) {
       if (!it.value().contains(metric)) continue;
       const auto& t = it.value()[metric];
-      char buf[96];
-      if (t.is_number())
-        std::snprintf(buf, sizeof buf, "ASET %.2f s (first time a route point sees no sign)", t.get<double>());
+      // (absent in the stats of daemons from before it)
+      const nlohmann::json until =
+          v.value(nlohmann::json::json_pointer("/route_aset_seen_until_s/" + it.key() + "/" + metric), nlohmann::json());
+      char buf[200];
+      if (t.is_number() && until.is_number())
+        std::snprintf(buf, sizeof buf,
+                      "ASET %.2f s (first time a route point sees no sign; all saw one at %.2f s, so the loss lies "
+                      "between the two)",
+                      t.get<double>(), until.get<double>());
+      else if (t.is_number())
+        std::snprintf(buf, sizeof buf, "ASET %.2f s (a route point sees no sign at the first time already)",
+                      t.get<double>());
       else
         std::snprintf(buf, sizeof buf, "every route point sees a sign at every time");
       std::cout << "  route " << it.key() << ", " << metric << ": " << buf << "\n";

@@ -76,11 +76,16 @@ void run(const Options& o) {
   } else {
     std::printf("obstructions NOT checked (no --scene)\n");
   }
-  for (const auto& [route, t] : classicRouteAset(rows)) {
-    if (t)
-      std::printf("route %-16s ASET %.2f s (first time a point sees no sign)\n", route.c_str(), *t);
+  for (const RouteAset& a : classicRouteAset(rows)) {
+    if (a.aset_s && a.seen_until_s)
+      std::printf("route %-16s ASET %.2f s (first time a point sees no sign; all saw one at %.2f s, so the loss lies "
+                  "between the two)\n",
+                  a.route.c_str(), *a.aset_s, *a.seen_until_s);
+    else if (a.aset_s)
+      std::printf("route %-16s ASET %.2f s (a point sees no sign at the first time already)\n", a.route.c_str(),
+                  *a.aset_s);
     else
-      std::printf("route %-16s every point sees a sign at every time\n", route.c_str());
+      std::printf("route %-16s every point sees a sign at every time\n", a.route.c_str());
   }
 }
 

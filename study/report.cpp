@@ -351,7 +351,10 @@ std::vector<std::string> plainLanguageSummary(const std::vector<VisibilityRow>& 
       const std::string metric = rend ? "rendered contrast" : "classic rule";
       if (w->aset_s)
         out.push_back("Route " + route + " (" + metric + "): ASET = " + fmtTime(*w->aset_s) + ", when route point " +
-                      std::to_string(w->point) + " is the first to see no exit sign.");
+                      std::to_string(w->point) + " is the first to see no exit sign" +
+                      (w->seen_until_s ? " (every point still saw one at " + fmtTime(*w->seen_until_s) +
+                                             ": the loss lies between the two evaluated times)."
+                                       : " (already at the first evaluated time)."));
       else
         out.push_back("Route " + route + " (" + metric + "): every route point sees at least one sign up to t = " +
                       fmtTime(t_end) + " (ASET > " + fmtTime(t_end) + ").");

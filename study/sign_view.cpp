@@ -40,9 +40,9 @@ void applyOcclusion(SignMasks& masks, const Camera& camera, const RayTracer& tra
     }
 }
 
-RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint64_t seed) {
+RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint64_t seed, float time) {
 #ifdef SMOKEVIS_HAVE_SAMPLER
-  auto pt = std::make_shared<PathTracer>(scene, tracer);
+  auto pt = std::make_shared<PathTracer>(scene, tracer, time);
   return [pt, seed](const Ray& ray, int x, int y, int sample) {
     Sampler sampler(hashCombine(seed, 0x7e11u));
     sampler.startStream(Sampler::pixelStream(x, y), uint32_t(sample), 2);
@@ -53,6 +53,7 @@ RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint6
   (void)scene;
   (void)tracer;
   (void)seed;
+  (void)time;
   return {};
 #endif
 }
@@ -160,7 +161,7 @@ SignView renderSignView(const Scene& scene, const RayTracer& tracer, const SignS
   view.luminance = luminanceMap(view.image);
   view.contrast = renderedContrast(lum, view.masks, p.contrast);
   if (p.veiling && view.contrast.valid) {
-    const RadianceFn li = pathTracedRadiance(scene, tracer, p.settings.seed);
+    const RadianceFn li = pathTracedRadiance(scene, tracer, p.settings.seed, p.settings.time);
     view.veiling = estimateVeiling(scene, tracer, view.camera, view.image, view.masks, p.settings.time,
                                    p.veiling_samples, li, p.settings.seed);
   }

@@ -23,9 +23,10 @@ void applyOcclusion(SignMasks& masks, const Camera& camera, const RayTracer& tra
 
 // Radiance arriving at ray.o along −ray.d (the path tracer's Li); `sample` indexes independent samples.
 using RadianceFn = std::function<Spectrum(const Ray& ray, int x, int y, int sample)>;
-// Li of the scene's reference path tracer (core/integrator.h), deterministic per (pixel, sample,
-// seed). Returns an empty function if this build has no path tracer yet.
-RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint64_t seed);
+// Li of the scene's reference path tracer (core/integrator.h) in the smoke at simulation time `time`,
+// deterministic per (pixel, sample, seed). Returns an empty function if this build has no path
+// tracer yet.
+RadianceFn pathTracedRadiance(const Scene& scene, const RayTracer& tracer, uint64_t seed, float time);
 
 struct VeilingEstimate {
   bool computed = false;

@@ -114,7 +114,7 @@ std::vector<ClassicPointAset> classicPointAset(const std::vector<ClassicRow>& ro
   });
 }
 
-std::vector<std::pair<std::string, std::optional<double>>> classicRouteAset(const std::vector<ClassicRow>& rows) {
+std::vector<RouteAset> classicRouteAset(const std::vector<ClassicRow>& rows) {
   return routeAset(classicPointAset(rows));
 }
 
@@ -172,10 +172,11 @@ nlohmann::json classicRowsJson(const std::vector<ClassicRow>& rows) {
     ja.push_back({{"route", a.route},
                   {"point", a.point},
                   {"position", {a.position.x, a.position.y, a.position.z}},
-                  {"aset_s", a.aset_s ? nlohmann::json(*a.aset_s) : nlohmann::json(nullptr)}});
+                  {"aset_s", optionalJson(a.aset_s)},
+                  {"seen_until_s", optionalJson(a.seen_until_s)}});
   auto& jrt = j["aset"]["routes"] = nlohmann::json::array();
-  for (const auto& [route, t] : classicRouteAset(rows))
-    jrt.push_back({{"route", route}, {"aset_s", t ? nlohmann::json(*t) : nlohmann::json(nullptr)}});
+  for (const RouteAset& a : classicRouteAset(rows))
+    jrt.push_back({{"route", a.route}, {"aset_s", optionalJson(a.aset_s)}, {"seen_until_s", optionalJson(a.seen_until_s)}});
   return j;
 }
 

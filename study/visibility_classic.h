@@ -134,7 +134,7 @@ using ClassicPointAset = PointAset;
 std::vector<ClassicPointAset> classicPointAset(const std::vector<ClassicRow>& rows);
 // Earliest point ASET per route (nullopt if no point ever loses every sign). In route order of
 // first appearance.
-std::vector<std::pair<std::string, std::optional<double>>> classicRouteAset(const std::vector<ClassicRow>& rows);
+std::vector<RouteAset> classicRouteAset(const std::vector<ClassicRow>& rows);
 
 // CSV (header + one line per row) and JSON ({"format": "smokevis-visibility-classic/1", "rows":
 // [...], "aset": {...}}).

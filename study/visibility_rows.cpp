@@ -22,6 +22,9 @@ using Member = std::variant<double VisibilityRow::*, bool VisibilityRow::*, int 
 struct Column {
   const char* name;
   Member m;
+  // A measurement column of one metric: written empty (CSV) / null (JSON) when the row does not
+  // have that metric, rather than a placeholder number such as τ = 1 that reads as a result.
+  bool VisibilityRow::*only_if = nullptr;
 };
 const std::vector<Column>& columns() {
   static const std::vector<Column> c = {
@@ -35,27 +38,27 @@ const std::vector<Column>& columns() {
       {"sign_type", &VisibilityRow::sign_type},
       {"distance_m", &VisibilityRow::distance_m},
       {"has_classic", &VisibilityRow::has_classic},
-      {"k_mean", &VisibilityRow::k_mean},
-      {"c_factor", &VisibilityRow::c_factor},
-      {"visibility_m", &VisibilityRow::visibility_m},
+      {"k_mean", &VisibilityRow::k_mean, &VisibilityRow::has_classic},
+      {"c_factor", &VisibilityRow::c_factor, &VisibilityRow::has_classic},
+      {"visibility_m", &VisibilityRow::visibility_m, &VisibilityRow::has_classic},
       {"obstructed", &VisibilityRow::obstructed},
       {"classic_visible", &VisibilityRow::classic_visible},
       {"has_rendered", &VisibilityRow::has_rendered},
       {"rendered_valid", &VisibilityRow::rendered_valid},
-      {"l_sign", &VisibilityRow::l_sign},
-      {"l_bg", &VisibilityRow::l_bg},
-      {"contrast", &VisibilityRow::contrast},
-      {"contrast_stderr", &VisibilityRow::contrast_stderr},
-      {"threshold", &VisibilityRow::threshold},
+      {"l_sign", &VisibilityRow::l_sign, &VisibilityRow::has_rendered},
+      {"l_bg", &VisibilityRow::l_bg, &VisibilityRow::has_rendered},
+      {"contrast", &VisibilityRow::contrast, &VisibilityRow::has_rendered},
+      {"contrast_stderr", &VisibilityRow::contrast_stderr, &VisibilityRow::has_rendered},
+      {"threshold", &VisibilityRow::threshold, &VisibilityRow::has_rendered},
       {"rendered_visible", &VisibilityRow::rendered_visible},
       {"rendered_decision", &VisibilityRow::rendered_decision},
-      {"decision_z", &VisibilityRow::decision_z},
+      {"decision_z", &VisibilityRow::decision_z, &VisibilityRow::has_rendered},
       {"noise_renders", &VisibilityRow::noise_renders},
       {"has_veiling", &VisibilityRow::has_veiling},
-      {"veil_sign", &VisibilityRow::veil_sign},
-      {"veil_bg", &VisibilityRow::veil_bg},
-      {"transmittance", &VisibilityRow::transmittance},
-      {"rendered_visibility_m", &VisibilityRow::rendered_visibility_m},
+      {"veil_sign", &VisibilityRow::veil_sign, &VisibilityRow::has_veiling},
+      {"veil_bg", &VisibilityRow::veil_bg, &VisibilityRow::has_veiling},
+      {"transmittance", &VisibilityRow::transmittance, &VisibilityRow::has_veiling},
+      {"rendered_visibility_m", &VisibilityRow::rendered_visibility_m, &VisibilityRow::has_rendered},
       {"reason", &VisibilityRow::reason},
       {"frame_false_colour", &VisibilityRow::frame_false_colour},
       {"frame_preview", &VisibilityRow::frame_preview},
@@ -135,6 +138,7 @@ bool parseBool(const std::string& s, const std::string& file, const std::string&
 
 void setFromText(VisibilityRow& r, const Column& c, const std::string& v, const std::string& file,
                  const std::string& field) {
+  if (c.only_if && v.empty()) return;  // a metric the row does not have: the default stays
   std::visit(
       [&](auto m) {
         using M = decltype(m);
@@ -148,6 +152,7 @@ void setFromText(VisibilityRow& r, const Column& c, const std::string& v, const 
 }
 
 std::string toText(const VisibilityRow& r, const Column& c) {
+  if (c.only_if && !(r.*c.only_if)) return "";
   return std::visit(
       [&](auto m) -> std::string {
         using M = decltype(m);
@@ -245,16 +250,19 @@ void writeRowsCsv(const std::vector<VisibilityRow>& rows, const std::string& pat
 nlohmann::json rowToJson(const VisibilityRow& r) {
   nlohmann::json j = nlohmann::json::object();
   for (const Column& c : columns())
-    std::visit(
-        [&](auto m) {
-          using M = decltype(m);
-          if constexpr (std::is_same_v<M, double VisibilityRow::*>) j[c.name] = finiteOr0(r.*m);
-          else if constexpr (std::is_same_v<M, bool VisibilityRow::*>) j[c.name] = bool(r.*m);
-          else if constexpr (std::is_same_v<M, int VisibilityRow::*>) j[c.name] = r.*m;
-          else if constexpr (std::is_same_v<M, std::string VisibilityRow::*>) j[c.name] = r.*m;
-          else j[c.name] = finiteOr0(r.position[m]);
-        },
-        c.m);
+    if (c.only_if && !(r.*c.only_if))
+      j[c.name] = nullptr;
+    else
+      std::visit(
+          [&](auto m) {
+            using M = decltype(m);
+            if constexpr (std::is_same_v<M, double VisibilityRow::*>) j[c.name] = finiteOr0(r.*m);
+            else if constexpr (std::is_same_v<M, bool VisibilityRow::*>) j[c.name] = bool(r.*m);
+            else if constexpr (std::is_same_v<M, int VisibilityRow::*>) j[c.name] = r.*m;
+            else if constexpr (std::is_same_v<M, std::string VisibilityRow::*>) j[c.name] = r.*m;
+            else j[c.name] = finiteOr0(r.position[m]);
+          },
+          c.m);
   return j;
 }
 
@@ -283,7 +291,7 @@ RowsFile rowsFromJson(const nlohmann::json& j, const std::string& file) {
     if (!o.is_object()) throw InputError(file, base, "expected an object");
     VisibilityRow r;
     for (const Column& c : columns()) {
-      if (!o.contains(c.name)) continue;  // missing fields keep their defaults
+      if (!o.contains(c.name) || (c.only_if && o[c.name].is_null())) continue;  // missing fields keep their defaults
       const auto& v = o[c.name];
       const std::string field = base + "/" + c.name;
       std::visit(
@@ -371,25 +379,32 @@ std::vector<PointAset> pointAsetFromSamples(size_t n, const std::function<bool(s
     a.route = key.first;
     a.point = key.second;
     a.position = where[key];
-    for (const auto& [t, any] : seen[key])
+    std::optional<double> previous;
+    for (const auto& [t, any] : seen[key]) {
       if (!any) {
         a.aset_s = t;
+        a.seen_until_s = previous;
         break;
       }
+      previous = t;
+    }
     out.push_back(a);
   }
   return out;
 }
 
-std::vector<std::pair<std::string, std::optional<double>>> routeAset(const std::vector<PointAset>& points) {
-  std::vector<std::pair<std::string, std::optional<double>>> out;
+std::vector<RouteAset> routeAset(const std::vector<PointAset>& points) {
+  std::vector<RouteAset> out;
   for (const PointAset& a : points) {
-    auto it = std::find_if(out.begin(), out.end(), [&](const auto& e) { return e.first == a.route; });
+    auto it = std::find_if(out.begin(), out.end(), [&](const RouteAset& e) { return e.route == a.route; });
     if (it == out.end()) {
-      out.emplace_back(a.route, std::nullopt);
+      out.push_back(RouteAset{a.route, std::nullopt, std::nullopt});
       it = out.end() - 1;
     }
-    if (a.aset_s && (!it->second || *a.aset_s < *it->second)) it->second = a.aset_s;
+    if (a.aset_s && (!it->aset_s || *a.aset_s < *it->aset_s)) {
+      it->aset_s = a.aset_s;
+      it->seen_until_s = a.seen_until_s;
+    }
   }
   return out;
 }

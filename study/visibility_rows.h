@@ -102,6 +102,10 @@ struct PointAset {
   int point = 0;
   Vec3 position;
   std::optional<double> aset_s;  // first time no sign is visible; nullopt = never lost
+  // The evaluated time before aset_s, when the point still saw a sign: the loss happened in
+  // (seen_until_s, aset_s] — the study's instants bracket it, they do not pin it. nullopt when the
+  // point saw no sign at its first evaluated time already (or was never lost).
+  std::optional<double> seen_until_s;
 };
 // Per (route, point), by the rendered or the classic metric (rows lacking that metric are ignored);
 // sorted by route id, then point.
@@ -120,8 +124,14 @@ struct AsetSample {
 };
 std::vector<PointAset> pointAsetFromSamples(size_t n, const std::function<bool(size_t, AsetSample&)>& sample);
 // Earliest point ASET per route (nullopt if no point ever loses every sign), in route order of
-// first appearance.
-std::vector<std::pair<std::string, std::optional<double>>> routeAset(const std::vector<PointAset>& points);
+// first appearance, with that point's seen_until_s (the loss lies in (seen_until_s, aset_s]).
+struct RouteAset {
+  std::string route;
+  std::optional<double> aset_s, seen_until_s;
+};
+std::vector<RouteAset> routeAset(const std::vector<PointAset>& points);
+// A time that may be absent, as JSON: the number or null.
+inline nlohmann::json optionalJson(const std::optional<double>& t) { return t ? nlohmann::json(*t) : nlohmann::json(); }
 
 struct SignLoss {
   std::string sign, route;

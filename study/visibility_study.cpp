@@ -131,10 +131,14 @@ nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const 
   if (r.cancelled) return nullptr;
 
   namespace fs = std::filesystem;
-  nlohmann::json aset = nlohmann::json::object();
+  // route_aset_s: route -> metric -> ASET (null: never lost); route_aset_seen_until_s: the evaluated
+  // instant before it, when every point still saw a sign (the loss lies in between).
+  nlohmann::json aset = nlohmann::json::object(), seen_until = nlohmann::json::object();
   for (const bool rendered : {false, true})
-    for (const auto& [route, t] : routeAset(routePointAset(r.rows, rendered)))
-      aset[route][rendered ? "rendered" : "classic"] = t ? nlohmann::json(*t) : nlohmann::json(nullptr);
+    for (const RouteAset& a : routeAset(routePointAset(r.rows, rendered))) {
+      aset[a.route][rendered ? "rendered" : "classic"] = optionalJson(a.aset_s);
+      seen_until[a.route][rendered ? "rendered" : "classic"] = optionalJson(a.seen_until_s);
+    }
   return {{"rows", r.rows.size()},
           {"signs", sr.signs.size()},
           {"routes", sr.routes.size()},
@@ -143,6 +147,7 @@ nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const 
           {"rows_json", fs::path(r.rows_json).filename().string()},
           {"report", fs::path(r.report_html).filename().string()},
           {"route_aset_s", aset},
+          {"route_aset_seen_until_s", seen_until},
           {"seconds", std::chrono::duration<double>(clock::now() - t0).count()}};
 }
 

@@ -96,13 +96,16 @@ TEST(CmdRender, WritesExrPngAndStats) {
 TEST(CmdIlluminance, PointSourceInverseSquareThroughTheCli) {
   const std::string scene = pointScene();
   const std::string sensors = tmp("sensors.csv");
-  std::ofstream(sensors) << "x,y,z,nx,ny,nz\n# floor points, mm\n0,0,0,0,1,0\n1500,0,0,0,1,0\n-1000,0,2000,0,1,0\n0,1000,0,0,2,0\n";
+  // (the fifth faces down, away from the light and the floor: no sample can carry light to it)
+  std::ofstream(sensors)
+      << "x,y,z,nx,ny,nz\n# floor points, mm\n0,0,0,0,1,0\n1500,0,0,0,1,0\n-1000,0,2000,0,1,0\n0,1000,0,0,2,0\n"
+         "500,0,500,0,-1,0\n";
   const CliResult r = runCli("illuminance " + scene + " --sensors " + sensors + " --out " + tmp("lux.csv") + " --samples 8");
   ASSERT_EQ(r.rc, 0) << r.out;
   std::ifstream f(tmp("lux.csv"));
   std::string line;
   std::getline(f, line);
-  EXPECT_EQ(line, "x,y,z,nx,ny,nz,lux,lux_stderr");
+  EXPECT_EQ(line, "x,y,z,nx,ny,nz,lux,lux_stderr,samples_nonzero");
   const double pts[4][3] = {{0, 0, 0}, {1.5, 0, 0}, {-1, 0, 2}, {0, 1, 0}};
   for (int i = 0; i < 4; ++i) {
     ASSERT_TRUE(std::getline(f, line));
@@ -110,13 +113,20 @@ TEST(CmdIlluminance, PointSourceInverseSquareThroughTheCli) {
     std::vector<double> v;
     std::string cell;
     while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-    ASSERT_EQ(v.size(), 8u);
+    ASSERT_EQ(v.size(), 9u);
     const double dx = -pts[i][0], dy = 2 - pts[i][1], dz = -pts[i][2];
     const double d2 = dx * dx + dy * dy + dz * dz;
     const double ref = 300 * (dy / std::sqrt(d2)) / d2;
     EXPECT_NEAR(v[6], ref, 0.01 * ref) << line;
     EXPECT_LE(v[7], 0.003 * ref);
+    EXPECT_EQ(v[8], 8) << "every sample carries the point light's NEE";
   }
+  // The unlit sensor: 0 ± 0 lux with no sample carrying light, and the client says so, naming it.
+  ASSERT_TRUE(std::getline(f, line));
+  EXPECT_EQ(line, "500,0,500,0,-1,0,0,0,0");
+  EXPECT_NE(r.out.find("warning: 1 of 5 sensors (number 5 in " + sensors + ") got no light in any of their 8 samples"),
+            std::string::npos)
+      << r.out;
 }
 
 // `--volume-zone`: reaches the volume cache (STATS names the kind; spherical zones place records

@@ -13,6 +13,7 @@
 #include "core/geometry.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
+#include "tests/cache/volume_test_scenes.h"
 #include "tests/common/test_scenes.h"
 #include "tests/validation/visibility_furnace.h"
 
@@ -102,6 +103,34 @@ TEST(SignView, ObstructionRemovesSignPixels) {
   const SignView v = renderSignView(f.scene, tracer, f.sign, eye, p);
   ASSERT_TRUE(v.contrast.valid);
   EXPECT_NEAR(v.contrast.l_sign, 25, 0.03);
+}
+
+// In a purely absorbing medium (albedo 0) nothing scatters light into a camera ray, so L = τ L_s
+// exactly and the veiling luminance L − τ L_s is zero. The smoke here exists only at the study's
+// time (clear at t = 0, σ_t = 0.6 /m at t = 10 s): the surfaces' own luminance L_s must be traced in
+// the smoke at that time; traced in the clear air of t = 0 (lit without attenuation) it would be
+// several times too bright and the veil strongly negative (−3.3 cd/m² on the sign's 0.62 here, where
+// the Monte Carlo noise of both estimates leaves ~4 %).
+TEST(SignView, VeilingIsZeroInAbsorbingSmokeAtTheStudyTime) {
+  Scene s = smokeRoomKeyframed(8, {0.0f, 10.0f}, {1e-4f, 0.6f}, /*albedo=*/0.0f);
+  s.object_names = {"room", "SIGN"};
+  const uint32_t white = addMaterial(s, 0.9f, "white");
+  s.addQuad({1.5f, 1.0f, 0.01f}, {2.5f, 1.0f, 0.01f}, {2.5f, 1.6f, 0.01f}, {1.5f, 1.6f, 0.01f}, white, -1, 1);
+  const SignSurface sign = signSurfaceFromScene(s, "SIGN");
+  RayTracer tracer(s);
+  SignViewParams p;
+  p.width = p.height = 48;
+  p.settings.spp = 256;
+  p.settings.time = 10.0f;
+  p.veiling = true;
+  p.veiling_samples = 256;
+  const SignView v = renderSignView(s, tracer, sign, {2.0f, 1.3f, 2.5f}, p);
+  ASSERT_TRUE(v.contrast.valid) << v.contrast.reason;
+  ASSERT_TRUE(v.veiling.computed);
+  EXPECT_LT(v.veiling.transmittance, 0.5);  // the smoke of t = 10 s is on the sight line (e^(-0.6·2.5) = 0.22)
+  EXPECT_GT(v.veiling.transmittance, 0.1);
+  EXPECT_NEAR(v.veiling.veil_sign, 0.0, 0.1 * v.contrast.l_sign) << "L_sign " << v.contrast.l_sign;
+  EXPECT_NEAR(v.veiling.veil_bg, 0.0, 0.1 * v.contrast.l_bg) << "L_bg " << v.contrast.l_bg;
 }
 
 

@@ -185,11 +185,20 @@ TEST(VisibilityClassic, AsetOnSyntheticTimeSeries) {
   EXPECT_DOUBLE_EQ(*aset[1].aset_s, 41.0);  // d = 2
   EXPECT_DOUBLE_EQ(*aset[2].aset_s, 21.0);  // d = 4
   EXPECT_DOUBLE_EQ(*aset[3].aset_s, 11.0);  // d = 8
+  // The true loss (t = 80/d, exclusive) lies between the evaluated time before ASET and ASET.
+  ASSERT_TRUE(aset[1].seen_until_s && aset[3].seen_until_s);
+  EXPECT_DOUBLE_EQ(*aset[1].seen_until_s, 40.0);
+  EXPECT_DOUBLE_EQ(*aset[3].seen_until_s, 10.0);
   const auto route = classicRouteAset(rows);
   ASSERT_EQ(route.size(), 1u);
-  EXPECT_EQ(route[0].first, "r");
-  ASSERT_TRUE(route[0].second);
-  EXPECT_DOUBLE_EQ(*route[0].second, 11.0);
+  EXPECT_EQ(route[0].route, "r");
+  ASSERT_TRUE(route[0].aset_s && route[0].seen_until_s);
+  EXPECT_DOUBLE_EQ(*route[0].aset_s, 11.0);
+  EXPECT_DOUBLE_EQ(*route[0].seen_until_s, 10.0);  // the route is lost in (10, 11] s
+  const nlohmann::json j = classicRowsJson(rows);
+  EXPECT_EQ(j["aset"]["routes"][0]["aset_s"], 11.0);
+  EXPECT_EQ(j["aset"]["routes"][0]["seen_until_s"], 10.0);
+  EXPECT_TRUE(j["aset"]["points"][0]["seen_until_s"].is_null());  // never lost
   // A second sign close to the far point keeps it in sight: its ASET becomes that of the new sign.
   std::vector<Sign> two = signs;
   two.push_back(makeSign("exit2", SignType::Reflecting, {9, 0, 0}, {-1, 0, 0}));

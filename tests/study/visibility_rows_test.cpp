@@ -93,6 +93,12 @@ TEST(VisibilityRows, CsvRoundTrip) {
   EXPECT_NEAR(back[0].contrast, rows[0].contrast, 1e-8 * rows[0].contrast);
   EXPECT_EQ(back[1].reason, rows[1].reason);
   EXPECT_EQ(rowsToCsv(back), csv);
+  // A metric the row lacks is an empty cell, not a placeholder (row 0 has no veiling: its τ is not 1).
+  const std::string line0 = csv.substr(csv.find('\n') + 1, csv.find('\n', csv.find('\n') + 1) - csv.find('\n') - 1);
+  EXPECT_NE(line0.find(",0,,,,"), std::string::npos) << line0;  // has_veiling 0, veil_sign, veil_bg, transmittance
+  EXPECT_FALSE(back[0].has_veiling);
+  EXPECT_EQ(rowToJson(rows[0])["transmittance"], nullptr);
+  EXPECT_EQ(rowToJson(rows[1])["veil_sign"], 3.25);
 }
 
 TEST(VisibilityRows, CsvErrorsNameLineAndField) {
@@ -152,6 +158,19 @@ TEST(VisibilityRows, AsetAndFirstLoss) {
   ASSERT_TRUE(aset[0].aset_s.has_value());
   EXPECT_EQ(*aset[0].aset_s, 20.0);
   EXPECT_EQ(*aset[1].aset_s, 10.0);
+  // The loss happened after the evaluated time before ASET, when the point still saw a sign.
+  EXPECT_EQ(aset[0].seen_until_s, std::optional<double>(10.0));
+  EXPECT_EQ(aset[1].seen_until_s, std::optional<double>(0.0));
+  const auto route = routeAset(aset);
+  ASSERT_EQ(route.size(), 1u);
+  EXPECT_EQ(route[0].aset_s, std::optional<double>(10.0));
+  EXPECT_EQ(route[0].seen_until_s, std::optional<double>(0.0));
+  // Lost at the first evaluated time: no time before it to bracket the loss.
+  std::vector<VisibilityRow> dark = {row(5.0, 0, "EXIT-1", true, false), row(15.0, 0, "EXIT-1", true, false)};
+  const auto lost_at_once = routePointAset(dark, true);
+  ASSERT_EQ(lost_at_once.size(), 1u);
+  EXPECT_EQ(lost_at_once[0].aset_s, std::optional<double>(5.0));
+  EXPECT_FALSE(lost_at_once[0].seen_until_s.has_value());
   const auto classic = routePointAset(rows, false);
   EXPECT_FALSE(classic[0].aset_s.has_value());
   const auto loss = firstLossPerSign(rows, true);

@@ -134,6 +134,7 @@ TEST(VisibilityStudy, StudyRunnerRunsItWhenTheStudyNamesSignsAndRoutes) {
   EXPECT_EQ(stats["visibility"]["rows"], 4);
   EXPECT_TRUE(stats["visibility"]["route_aset_s"]["corridor"]["classic"].is_null());  // never lost
   EXPECT_TRUE(stats["visibility"]["route_aset_s"]["corridor"]["rendered"].is_null());
+  EXPECT_TRUE(stats["visibility"]["route_aset_seen_until_s"]["corridor"]["rendered"].is_null());
   fs::remove_all(out);
 }
 
