@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 
+#include <openvdb/io/GridDescriptor.h>
 #include <openvdb/tools/Interpolation.h>
 
 #include "core/error.h"
@@ -164,11 +166,64 @@ std::shared_ptr<Medium> Medium::heterogeneous(const std::string& name, DensityQu
   return m;
 }
 
+namespace {
+// A VDB file cut short (an interrupted copy or upload, a full disk) still opens: OpenVDB reads the
+// header and the topology and leaves the missing voxel values as they come, so the smoke is wrong
+// without an error. The file's grid descriptors (header, file metadata, then per grid its name and
+// byte offsets: OpenVDB's File::readGridDescriptors layout) say where each grid's data ends;
+// this returns why the file is short, or "" when every grid ends within it (or the file has no
+// offsets to check: files written as a stream).
+std::string vdbTruncation(const std::string& path) {
+  const uint64_t size = std::filesystem::file_size(path);
+  std::ifstream is(path, std::ios::binary);
+  int64_t magic = 0;
+  uint32_t version = 0, library[2] = {0, 0};
+  is.read(reinterpret_cast<char*>(&magic), sizeof magic);
+  is.read(reinterpret_cast<char*>(&version), sizeof version);
+  if (!is || magic != int64_t(openvdb::OPENVDB_MAGIC)) return "";  // not a VDB: io::File says so
+  if (version < openvdb::OPENVDB_FILE_VERSION_BOOST_UUID || version > openvdb::OPENVDB_FILE_VERSION) return "";
+  is.read(reinterpret_cast<char*>(library), sizeof library);
+  char has_offsets = 0;
+  is.read(&has_offsets, 1);
+  if (!has_offsets) return "";
+  if (version >= openvdb::OPENVDB_FILE_VERSION_SELECTIVE_COMPRESSION &&
+      version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION)
+    is.ignore(1);  // the file-wide compression flag of those versions
+  is.ignore(36);   // the UUID, as text
+  if (!is) return "the header is cut short (" + std::to_string(size) + " bytes)";
+  openvdb::io::setVersion(is, openvdb::VersionId(library[0], library[1]), version);
+  openvdb::MetaMap meta;
+  meta.readMeta(is);
+  int32_t grids = 0;
+  is.read(reinterpret_cast<char*>(&grids), sizeof grids);
+  if (!is || grids < 0) return "the grid count is cut short (" + std::to_string(size) + " bytes)";
+  for (int32_t i = 0; i < grids; ++i) {
+    openvdb::io::GridDescriptor gd;
+    gd.read(is);
+    if (!is) return "grid " + std::to_string(i) + "'s descriptor is cut short (" + std::to_string(size) + " bytes)";
+    if (gd.getEndPos() < 0 || uint64_t(gd.getEndPos()) > size)
+      return "grid '" + gd.gridName() + "' ends at byte " + std::to_string(gd.getEndPos()) + " but the file has " +
+             std::to_string(size) + " bytes";
+    is.seekg(gd.getEndPos());
+  }
+  return "";
+}
+}  // namespace
+
 MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::string& grid_name, float time) {
   initializeOpenVdb();
   const std::string where = "grid '" + grid_name + "'";
   if (!std::filesystem::is_regular_file(vdb_file))
     throw InputError(vdb_file, where, "VDB file not found (paths are relative to the scene file)");
+  std::string short_by;
+  try {
+    short_by = vdbTruncation(vdb_file);
+  } catch (const openvdb::Exception& e) {
+    short_by = std::string("its header cannot be read: ") + e.what();
+  }
+  if (!short_by.empty())
+    throw InputError(vdb_file, where, "truncated or corrupt VDB file: " + short_by +
+                                          " (was it written or copied completely?)");
   openvdb::io::File file(vdb_file);
   openvdb::GridBase::Ptr base;
   try {

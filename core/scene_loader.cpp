@@ -16,6 +16,7 @@
 #include <tiny_obj_loader.h>
 
 #include "core/error.h"
+#include "core/json_parse.h"
 #include "core/ies.h"
 #include "core/media_loader.h"
 
@@ -30,15 +31,7 @@ namespace fs = std::filesystem;
 
 constexpr double kPiD = 3.14159265358979323846;
 
-std::string escapeKey(const std::string& k) {  // RFC 6901 JSON pointer escaping
-  std::string r;
-  for (char c : k) {
-    if (c == '~') r += "~0";
-    else if (c == '/') r += "~1";
-    else r += c;
-  }
-  return r;
-}
+std::string escapeKey(const std::string& k) { return escapeJsonPointerKey(k); }
 
 std::string typeName(const json& j) {
   switch (j.type()) {
@@ -796,61 +789,13 @@ void Loader::media(const json& j, const std::string& path) {
   loadMediaSection(j, file_, base_, scene_);
 }
 
-// nlohmann::json keeps the last of duplicate keys silently; a duplicate is almost always a
-// copy-paste mistake, so it is refused, at its JSON path, while parsing.
-class DuplicateKeyCheck {
- public:
-  explicit DuplicateKeyCheck(const std::string& file) : file_(file) {}
-  bool operator()(int, json::parse_event_t ev, json& parsed) {
-    switch (ev) {
-      case json::parse_event_t::object_start:
-      case json::parse_event_t::array_start:
-        countElement();
-        stack_.push_back(Frame{ev == json::parse_event_t::array_start, -1, {}, {}});
-        break;
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        if (!stack_.empty()) stack_.pop_back();
-        break;
-      case json::parse_event_t::key: {
-        Frame& f = stack_.back();
-        f.key = parsed.get<std::string>();
-        if (!f.keys.insert(f.key).second) throw InputError(file_, path(), "duplicate key (each key may appear once)");
-        break;
-      }
-      case json::parse_event_t::value:
-        countElement();
-        break;
-    }
-    return true;
-  }
-
- private:
-  struct Frame {
-    bool array;
-    long index;
-    std::set<std::string> keys;
-    std::string key;
-  };
-  void countElement() {
-    if (!stack_.empty() && stack_.back().array) ++stack_.back().index;
-  }
-  std::string path() const {
-    std::string s;
-    for (const Frame& f : stack_) s += "/" + (f.array ? std::to_string(f.index) : escapeKey(f.key));
-    return s;
-  }
-  std::string file_;
-  std::vector<Frame> stack_;
-};
 
 }  // namespace
 
 Scene loadSceneFromString(const std::string& text, const std::string& base_dir, const std::string& file) {
   json root;
   try {
-    DuplicateKeyCheck check(file);
-    root = json::parse(text, std::ref(check));
+    root = parseJsonRejectingDuplicates(text, file);
   } catch (const json::exception& e) {  // parse_error, or out_of_range 406 (number overflow)
     std::string msg = e.what();
     const size_t k = msg.find("] ");

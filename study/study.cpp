@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/json_parse.h"
 #include "study/visibility_classic.h"
 
 namespace smokevis {
@@ -352,7 +353,7 @@ Study parseStudyText(const std::string& text, const std::string& file, const std
                      const StudyLimits& limits) {
   json j;
   try {
-    j = json::parse(text);
+    j = parseJsonRejectingDuplicates(text, file);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     // e.byte locates the error; NaN/Infinity are not JSON and land here too.
     std::string what = e.what();

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/json_parse.h"
 
 namespace smokevis {
 
@@ -302,8 +303,8 @@ SignsRoutes loadSignsRoutes(const std::string& path) {
   if (!in) throw InputError(path, "", "cannot open the signs/routes file");
   json j;
   try {
-    j = json::parse(in);
-  } catch (const json::parse_error& e) {
+    j = parseJsonRejectingDuplicates(in, path);
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(path, "", std::string("malformed JSON: ") + e.what());
   }
   return parseSignsRoutes(j, path);

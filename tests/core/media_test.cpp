@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include <openvdb/tools/Interpolation.h>
 
@@ -125,6 +126,22 @@ TEST(Medium, RejectsBadGridsNamingFileAndGrid) {
   e = errorOf([&] { Medium::readKeyframe(f, "velocity", 0); });
   EXPECT_NE(e.find("expected float"), std::string::npos) << e;
   EXPECT_NE(e.find("grids.vdb"), std::string::npos) << e;
+
+  // A file cut short (an interrupted copy): OpenVDB alone reads it without an error and leaves the
+  // missing voxel values as they come. Refused at any cut, naming the file and the sizes.
+  auto big = makeGrid(16, 16, 16, 0.25, {0, 0, 0}, [](const openvdb::Vec3d& p) { return float(1 + p.x()); }, "extinction");
+  const std::string whole = dir + "/whole.vdb";
+  smokevis::testing::writeGrids(whole, {big});
+  EXPECT_NO_THROW(Medium::readKeyframe(whole, "extinction", 0));
+  const auto size = std::filesystem::file_size(whole);
+  for (const double keep : {0.98, 0.6, 0.2}) {
+    const std::string cut = dir + "/cut.vdb";
+    std::filesystem::copy_file(whole, cut, std::filesystem::copy_options::overwrite_existing);
+    std::filesystem::resize_file(cut, uintmax_t(keep * double(size)));
+    e = errorOf([&] { Medium::readKeyframe(cut, "extinction", 0); });
+    EXPECT_NE(e.find("cut.vdb"), std::string::npos) << keep << ": " << e;
+    EXPECT_NE(e.find("truncated"), std::string::npos) << keep << ": " << e;
+  }
 }
 
 TEST(Medium, MeshRegionMatchesBox) {

@@ -125,6 +125,19 @@ TEST(Study, NonFiniteNumbersRefused) {
   }
 }
 
+// A key given twice (nlohmann::json would keep the last silently) is refused at its path.
+TEST(Study, DuplicateKeysRefused) {
+  try {
+    parseStudyText(R"({"format": "smokevis-study/1", "scene": "a.json", "times": [0], "spp": 1, "spp": 2})", "dk.json",
+                   "/b");
+    FAIL() << "duplicate spp accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "dk.json");
+    EXPECT_EQ(e.field(), "/spp");
+    EXPECT_NE(std::string(e.what()).find("duplicate key"), std::string::npos) << e.what();
+  }
+}
+
 TEST(Study, SceneById) {
   json j = minimal();
   j["scene"] = {{"id", "cornell"}};
