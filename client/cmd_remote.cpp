@@ -91,6 +91,8 @@ v1::KeyframeInfo addKeyframe(Remote& r, const std::string& scene_id, const std::
   bool ok = true;
   if (server_path.empty()) {
     if (path.empty()) throw UsageError("keyframe add: give VDB or --server-path REL");
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw InputError(path, "", "keyframe file not found (or not a regular file)");
     const uint64_t size = fs::file_size(path);
     b->set_total_bytes(size);
     ok = w->Write(m);
@@ -154,7 +156,7 @@ FdsConvertOptions fds_opts;
 
 struct Args {
   std::string path, id, server_path, medium, grid, out, method, name, job;
-  double time = -1;
+  double time = 0;  // keyframe add --time (required there: its CLI::Option says whether it was given)
   int priority = 0;
   bool wait = false, all = false;
   double watch_timeout = 0;
@@ -223,7 +225,7 @@ const CommandRegistration reg(310, [](CLI::App& app) {
   auto* add = kf->add_subcommand("add", "Add a .vdb smoke keyframe at a simulation time");
   add->add_option("SCENE_ID", a.id)->required();
   add->add_option("VDB", a.path, "the .vdb file to upload");
-  add->add_option("--time", a.time, "simulation time of the keyframe (s); not with --fds");
+  CLI::Option* time_opt = add->add_option("--time", a.time, "simulation time of the keyframe (s); not with --fds");
   add->add_option("--medium", a.medium, "medium name (default: the scene's first)");
   add->add_option("--grid", a.grid, "FloatGrid name in the file (default extinction, see core/media.h)");
   add->add_option("--server-path", a.server_path, "a .vdb path relative to the daemon's scene root instead");
@@ -232,15 +234,15 @@ const CommandRegistration reg(310, [](CLI::App& app) {
                   "at its FDS time (docs/fds-import.md)");
   addFdsConvertOptions(add, fds_opts);
   addRemoteFlags(add);
-  add->callback([] {
+  add->callback([time_opt] {
     Remote r = connect();
     if (!fds_opts.smv.empty()) {
-      if (!a.path.empty() || !a.server_path.empty() || a.time >= 0 || !a.grid.empty())
+      if (!a.path.empty() || !a.server_path.empty() || time_opt->count() > 0 || !a.grid.empty())
         throw UsageError("keyframe add --fds: the case gives the files, times and grid; drop VDB, --server-path, --time, --grid");
       addFdsKeyframes(r, a.id, a.medium, fds_opts);
       return;
     }
-    if (a.time < 0) throw UsageError("keyframe add: --time T is required (or use --fds CASE.smv)");
+    if (time_opt->count() == 0) throw UsageError("keyframe add: --time T is required (or use --fds CASE.smv)");
     const v1::KeyframeInfo info = addKeyframe(r, a.id, a.path, a.server_path, a.time, a.medium, a.grid);
     std::cout << "keyframe t=" << info.time() << " s added to scene " << a.id << " (" << info.bytes() << " bytes)\n";
   });

@@ -54,6 +54,9 @@ void runRender(const RenderOptions& o) {
     camera.height = std::max(1, int(std::lround(double(o.width) * scene.camera.height / scene.camera.width)));
   if (o.height > 0 && o.width == 0 && scene.camera.height > 0)
     camera.width = std::max(1, int(std::lround(double(o.height) * scene.camera.width / scene.camera.height)));
+  if (double(camera.width) * camera.height > double(1 << 26))  // the scene file's limit (docs/scene-format.md)
+    throw UsageError("--width/--height: at most 67108864 pixels (8192 x 8192), got " + std::to_string(camera.width) +
+                     " x " + std::to_string(camera.height));
   const RayTracer tracer(scene);
   RenderSettings rs;
   rs.spp = spp;

@@ -97,7 +97,10 @@ const CommandRegistration reg(300, [](CLI::App& app) {
   cmd->callback([cmd] {
     if (!cmd->get_subcommands().empty()) return;  // `study submit` (remote) ran instead
     if (remoteRequested()) {  // --server given: the same study on the daemon, waiting for its results
-      if (args.study.empty() || args.out.empty()) throw UsageError("study: give STUDY.json and --out DIR");
+      if (args.study.empty()) throw UsageError("study: give STUDY.json");
+      if (args.out.empty()) args.out = "out/" + loadStudy(args.study).name;  // as in-process
+      if (args.threads != 0)
+        std::cerr << "note: --threads is ignored with --server: the daemon's threads_per_job sets a job's threads\n";
       runStudyRemote(args.study, args.out, args.method);
       return;
     }

@@ -18,7 +18,7 @@ struct RemoteOptions {
   std::string token;      // bearer token ("" = none)
   std::string tls_ca;     // PEM file of the CA that signed the daemon's certificate; "" with tls = system roots
   bool tls = false;
-  double timeout = 60;    // seconds, for unary calls and uploads (watch has none unless --timeout is given)
+  double timeout = 60;    // seconds, for unary calls and uploads (a watch has none: `job watch --watch-timeout`)
   bool quiet = false;     // no progress bar
 };
 

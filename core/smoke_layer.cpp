@@ -57,7 +57,13 @@ std::vector<SmokeKeyframeFile> writeSmokeKeyframes(const SmokeLayerParams& p, co
   std::vector<SmokeKeyframeFile> out;
   for (size_t i = 0; i < times.size(); ++i) {
     auto g = smokeLayerGrid(p, depths[i]);
-    g->setSaveFloatAsHalf(true);
+    // Half floats halve the file, but hold at most 65504 (above: Inf, which the loader refuses) and
+    // keep their 11 bits only down to 6.1e-5. With the layer's peak in [0.0625, 65504] every value
+    // that matters (above 1e-3 of the peak) is that precise; otherwise (a peak over 65504 /m, or soot
+    // densities, extinction / 8700 ~ 6e-5 kg/m^3) the grid is written as full floats.
+    float hi = 0;
+    for (auto it = g->cbeginValueOn(); it; ++it) hi = std::max(hi, *it);
+    g->setSaveFloatAsHalf(hi >= 0.0625f && hi <= 65504.0f);
     g->insertMeta("time_s", openvdb::FloatMetadata(times[i]));
     g->insertMeta("layer_depth_m", openvdb::FloatMetadata(depths[i]));
     const std::string path = (std::filesystem::path(dir) / ("smoke_" + std::to_string(i) + ".vdb")).string();

@@ -71,7 +71,10 @@ TEST(TaylorFit, SecondOrderBeatsFirstOrderAndIsWithinOnePercentOverTheAxis) {
       const double rr = x0 * x0 + 1.0;
       const double dE = 1000.0 * 3.0 * x0 / std::pow(rr, 2.5) * double(-a.x);  // d/dD of h/(rho^2+h^2)^1.5
       EXPECT_NEAR(photometric(d1), dE, 1e-3 * 1000.0);
-      (void)err2a;
+      // Why the gradients are fitted (docs/method.md, [choice] least squares over analytic
+      // derivatives): the Taylor polynomial of the point-source derivatives at D = 0 is exact only
+      // near the record; over the whole axis the fit is closer (here 0.3 % against 0.3-12 %).
+      EXPECT_LT(err2, err2a) << "x0=" << x0;
     }
   }
 }

@@ -109,7 +109,9 @@ TEST(VolumeCache, ValueOnlyRecordHasTheFullRecordsFluenceAndCostsFewerRays) {
   }
 }
 
-TEST(VolumeCache, EmptyOrBlackMediumAddsNoRecords) {
+// A black (absorbing-only) medium scatters nothing: no records, every segment skipped. An unlit one
+// cannot be known to be dark before a record is computed: the fill stops after its first round.
+TEST(VolumeCache, BlackMediumAddsNoRecordsAndUnlitMediumStopsAfterOneRound) {
   for (int which = 0; which < 2; ++which) {
     Scene sc = testing::mediumRoomBlack(12);
     if (which == 0) sc.media[0]->setAlbedo(Spectrum(0.0f));  // black: absorbs only

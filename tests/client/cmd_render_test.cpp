@@ -14,23 +14,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/client/run_cli.h"
+
 namespace {
 
-struct CliResult {
-  int rc;
-  std::string out;
-};
-
-CliResult runCli(const std::string& args) {
-  const std::string cmd = std::string(SMOKEVIS_BIN_DIR) + "/smokevis " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using smokevis::testing::CliResult;
+using smokevis::testing::runCli;
 
 std::string tmp(const std::string& name) { return testing::TempDir() + "/smokevis_cmd_render_" + name; }
 
@@ -61,6 +50,14 @@ std::string hazeScene() {
 }
 
 }  // namespace
+
+// The command line may not ask for more pixels than a scene file may (2^26): refused before rendering.
+TEST(CmdRender, RefusesMorePixelsThanASceneMayHave) {
+  const CliResult r = runCli("render " + pointScene() + " --width 16384 --height 16384 --out " + tmp("huge.exr"));
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find("at most 67108864 pixels"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(tmp("huge.exr")));
+}
 
 TEST(CmdRender, WritesExrPngAndStats) {
   const std::string scene = pointScene();

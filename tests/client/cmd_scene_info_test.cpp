@@ -10,23 +10,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tests/client/run_cli.h"
+
 namespace {
 
-struct CliResult {
-  int rc;
-  std::string out;
-};
-
-CliResult runCli(const std::string& args) {
-  const std::string cmd = std::string(SMOKEVIS_BIN_DIR) + "/smokevis " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using smokevis::testing::CliResult;
+using smokevis::testing::runCli;
 
 }  // namespace
 

@@ -57,6 +57,33 @@ TEST(MediaLoader, KeyframesFromSmokeLayerFiles) {
   EXPECT_FLOAT_EQ(m.referenceExtinction({1, 0.2f, 3}, 60), 0.0f);  // clear air below the layer
 }
 
+// Half floats hold at most 65504 and lose precision below 6.1e-5: a very dense layer and soot
+// densities (extinction / 8700) are written so that they read back as written.
+TEST(MediaLoader, SmokeLayerFilesHoldDenseLayersAndSootDensities) {
+  for (const bool soot : {false, true}) {
+    const std::string dir = smokevis::testing::tempDir(soot ? "media_loader_soot" : "media_loader_dense");
+    SmokeLayerParams p;
+    p.corridor_max = Vec3(2, 2.5f, 6);
+    p.voxel = 0.25f;
+    p.sigma_layer = soot ? 0.5f : 60000.0f;
+    p.soot_density = soot;
+    writeSmokeKeyframes(p, {0}, {1.0f}, dir);
+    Scene s;
+    loadMediaSection(nlohmann::json::parse(std::string(R"([{"name": "smoke", )") +
+                                           (soot ? R"("quantity": "soot_density", )" : "") +
+                                           R"("keyframes": [{"time": 0, "vdb": "smoke_0.vdb", "grid": ")" +
+                                           (soot ? "soot_density" : "extinction") + R"("}]}])"),
+                     "scene.json", dir, s);
+    const Medium& m = *s.media[0];
+    // Inside the layer, well above the interface: the layer's extinction (the soot density times
+    // FDS's 8700 m^2/kg), to the grid's own float precision.
+    const float k = m.referenceExtinction({1, 2.3f, 3}, 0);
+    EXPECT_TRUE(std::isfinite(k)) << soot;
+    EXPECT_GT(k, 0.5f * p.sigma_layer) << soot;
+    EXPECT_LT(k, 2.0f * p.sigma_layer) << soot;
+  }
+}
+
 TEST(MediaLoader, RejectsBadInputAtItsPath) {
   EXPECT_NE(loadError(R"([{"extinction": 1}])").find("/media/0/bounds"), std::string::npos);
   EXPECT_NE(loadError(R"([{"bounds": {"min": [0,0,0], "max": [1,1,1]}, "extinction": -1}])").find("/media/0/extinction"),

@@ -65,6 +65,11 @@ TEST(Daemon, EndToEndStreamedFramesIdenticalToInProcess) {
   EXPECT_NE(r.err.find("already held"), std::string::npos) << r.err;
   r = runClient({"study", study.string(), "--out", (t.path / "local").string(), "--quiet"});
   ASSERT_EQ(r.rc, 0) << r.err;
+  // `smokevis --server ADDR study STUDY.json` without --out writes to out/<study name>, as in-process.
+  fs::create_directories(t.path / "cwd");
+  r = runProgram("smokevis", {"--server", d.address(), "study", study.string()}, {}, t.path / "cwd");
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  expectSameImages(t.path / "local", t.path / "cwd" / "out" / "it");
 
   const auto remote = sortedFiles(t.path / "remote"), local = sortedFiles(t.path / "local");
   EXPECT_EQ(remote, local);
