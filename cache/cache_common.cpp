@@ -1,7 +1,6 @@
 #include "cache/cache_common.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 #include "cache/fill_loop.h"
@@ -115,44 +114,6 @@ void renderSampleOf(uint64_t key, const Camera& camera, const RenderSettings& rs
   const uint64_t e = uint64_t(edgeSamplesPerPixel(rs));
   *pixel = uint32_t((key - base) / e);
   *s = int((key - base) % e);
-}
-
-Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
-                           const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
-                           const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress) {
-  const auto t0 = std::chrono::steady_clock::now();
-  const int spp = std::max(1, settings.spp);
-  TileCounters total;
-  const Camera::RayBasis basis = camera.rayBasis();
-  Image img = renderTileLoop(camera, settings, arena, progress, &total,
-                             [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
-                               const Ray ray = cameraSampleRay(camera, basis, sampler, x, y, s, spp);
-                               ++tc.rays;
-                               const PrimaryHit h = tracePrimary(tracer, ray);
-                               if (!h.valid) return false;
-                               Spectrum L(0.0f);
-                               tc.emitter = h.hit.light >= 0;
-                               if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
-                               if (!reflectsLight(scene, h.hit)) {
-                                 *out = L;
-                                 return true;
-                               }
-                               Spectrum e;
-                               if (!E(h, sampler, &tc.rays, &e)) {
-                                 ++tc.misses;
-                                 if (!fallback(h, sampler, &tc.rays, &e)) e = Spectrum(0.0f);
-                               }
-                               L += scene.materials[h.hit.material].reflectance * e * kInvPi;
-                               *out = L;
-                               return true;
-                             });
-  st->rays += total.rays;
-  st->misses += total.misses;
-  st->nonfinite += total.rejected;
-  st->edge_pixels += total.edge_pixels;
-  st->edge_samples += total.edge_samples;
-  st->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return img;
 }
 
 bool projectToPixel(const Camera& camera, const Vec3& p, float* px, float* py) {

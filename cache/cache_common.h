@@ -4,6 +4,7 @@
 // overlay (--records-png).
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -18,6 +19,7 @@
 #include "core/integrator.h"
 #include "core/sampler.h"
 #include "core/scene.h"
+#include "core/tile_renderer.h"
 
 namespace smokevis {
 
@@ -153,8 +155,6 @@ FillStats fillAtCandidates(const std::vector<std::vector<Key>>& batches, CandFn&
   return deterministicFill<Rec>(batches, needs, mk, still, insert, arena, progress);
 }
 
-using IrradianceFn = std::function<bool(const PrimaryHit& h, Sampler& sampler, uint64_t* rays, Spectrum* E)>;
-
 struct CacheRenderStats {
   uint64_t rays = 0, misses = 0, nonfinite = 0;
   uint64_t edge_pixels = 0, edge_samples = 0;  // edge samples (core/tile_renderer.h renderTileLoop)
@@ -162,10 +162,47 @@ struct CacheRenderStats {
 };
 // settings.spp jittered samples per pixel (box filter; more at emitters' outlines,
 // settings.edge_spp), pixel streams of core/sampler.h, TBB over 16x16 tiles in `arena`;
-// deterministic for any thread count.
+// deterministic for any thread count. E and fallback: bool(const PrimaryHit& h, Sampler& sampler,
+// uint64_t* rays, Spectrum* E), the cache's irradiance at h (false: none; fallback is asked then);
+// template parameters, not std::function, so the per-sample calls are direct.
+template <class IrradianceFn, class FallbackFn>
 Image renderFromIrradiance(const Scene& scene, const RayTracer& tracer, const Camera& camera,
                            const RenderSettings& settings, tbb::task_arena& arena, const IrradianceFn& E,
-                           const IrradianceFn& fallback, CacheRenderStats* st, const ProgressCallback& progress);
+                           const FallbackFn& fallback, CacheRenderStats* st, const ProgressCallback& progress) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int spp = std::max(1, settings.spp);
+  TileCounters total;
+  const Camera::RayBasis basis = camera.rayBasis();
+  Image img = renderTileLoop(camera, settings, arena, progress, &total,
+                             [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
+                               const Ray ray = cameraSampleRay(camera, basis, sampler, x, y, s, spp);
+                               ++tc.rays;
+                               const PrimaryHit h = tracePrimary(tracer, ray);
+                               if (!h.valid) return false;
+                               Spectrum L(0.0f);
+                               tc.emitter = h.hit.light >= 0;
+                               if (h.hit.light >= 0) L = areaRadiance(scene.lights[h.hit.light], h.hit.ng, -ray.d);
+                               if (!reflectsLight(scene, h.hit)) {
+                                 *out = L;
+                                 return true;
+                               }
+                               Spectrum e;
+                               if (!E(h, sampler, &tc.rays, &e)) {
+                                 ++tc.misses;
+                                 if (!fallback(h, sampler, &tc.rays, &e)) e = Spectrum(0.0f);
+                               }
+                               L += scene.materials[h.hit.material].reflectance * e * kInvPi;
+                               *out = L;
+                               return true;
+                             });
+  st->rays += total.rays;
+  st->misses += total.misses;
+  st->nonfinite += total.rejected;
+  st->edge_pixels += total.edge_pixels;
+  st->edge_samples += total.edge_samples;
+  st->seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return img;
+}
 
 // Projects world point p to pixel coordinates; false if behind the camera.
 bool projectToPixel(const Camera& camera, const Vec3& p, float* px, float* py);

@@ -104,24 +104,28 @@ void RecordIndex::update(uint32_t id, const Bounds3& old_bounds, const Bounds3& 
 
 std::vector<uint32_t> RecordIndex::overlapping(const Bounds3& b) const {
   std::vector<uint32_t> out;
-  for (size_t i = 0; i < overflow_.size(); ++i)
-    if (overlaps(overflow_box_[i], b)) out.push_back(overflow_[i]);
-  if (!nodes_.empty() && overlaps(nodes_[0].b, b)) {
-    std::vector<int> stack{0};
-    while (!stack.empty()) {
-      const int n = stack.back();
-      stack.pop_back();
-      const Node& nd = nodes_[n];
-      for (const Ref& r : nd.items)
-        if (overlaps(r.box, b)) out.push_back(r.id);
-      if (nd.child >= 0)
-        for (int c = 0; c < 8; ++c)
-          if (overlaps(nodes_[nd.child + c].b, b)) stack.push_back(nd.child + c);
-    }
-  }
+  std::vector<int> stack;
+  appendOverlapping(b, &out, &stack);
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
+}
+
+void RecordIndex::appendOverlapping(const Bounds3& b, std::vector<uint32_t>* out, std::vector<int>* stack) const {
+  for (size_t i = 0; i < overflow_.size(); ++i)
+    if (overlaps(overflow_box_[i], b)) out->push_back(overflow_[i]);
+  if (nodes_.empty() || !overlaps(nodes_[0].b, b)) return;
+  stack->assign(1, 0);
+  while (!stack->empty()) {
+    const int n = stack->back();
+    stack->pop_back();
+    const Node& nd = nodes_[n];
+    for (const Ref& r : nd.items)
+      if (overlaps(r.box, b)) out->push_back(r.id);
+    if (nd.child >= 0)
+      for (int c = 0; c < 8; ++c)
+        if (overlaps(nodes_[nd.child + c].b, b)) stack->push_back(nd.child + c);
+  }
 }
 
 size_t RecordIndex::memoryBytes() const {

@@ -66,6 +66,10 @@ class RecordIndex {
   size_t boxesTestedAt(const Vec3& p) const;
   // Ids of items whose box overlaps b, sorted and unique.
   std::vector<uint32_t> overlapping(const Bounds3& b) const;
+  // The same ids appended to *out, unsorted and with repeats (an item is met once per node holding
+  // it), for callers that gather several queries and sort once. *stack is the traversal's; both are
+  // the caller's, reused across queries so that a query does not allocate once they have grown.
+  void appendOverlapping(const Bounds3& b, std::vector<uint32_t>* out, std::vector<int>* stack) const;
 
   size_t size() const { return count_; }
   size_t nodeCount() const { return nodes_.size(); }

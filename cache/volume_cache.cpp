@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include "cache/cache_common.h"  // cameraSampleRay
@@ -679,10 +680,12 @@ void VolumeCache::insert(VolumeRecord r, uint64_t key) {
   records_.push_back(r);
 }
 
-std::vector<uint32_t> VolumeCache::candidates(const Ray& ray, float t0, float t1, float grow) const {
+const std::vector<uint32_t>& VolumeCache::candidates(const Ray& ray, float t0, float t1, Scratch* s,
+                                                      float grow) const {
   // Index query per piece of the segment (pieces about r_max long, so each box stays small), then
   // the exact (grown) zone box against the ray. Sorted ids: the same order as a scan.
-  std::vector<uint32_t> c;
+  std::vector<uint32_t>& c = s->cand;  // reused across samples: cleared, capacity kept
+  c.clear();
   if (!(t1 > t0) || records_.empty()) return c;
   const int pieces = std::clamp(int(std::ceil((t1 - t0) / std::max(rmax_, 1e-6f))), 1, 256);
   const float dt = (t1 - t0) / float(pieces);
@@ -690,8 +693,7 @@ std::vector<uint32_t> VolumeCache::candidates(const Ray& ray, float t0, float t1
     Bounds3 q;
     q.expand(ray.at(t0 + dt * float(i)));
     q.expand(ray.at(t0 + dt * float(i + 1)));
-    const std::vector<uint32_t> ids = index_.overlapping(q);
-    c.insert(c.end(), ids.begin(), ids.end());
+    index_.appendOverlapping(q, &c, &s->stack);  // unsorted, with repeats: sorted once below
   }
   std::sort(c.begin(), c.end());
   c.erase(std::unique(c.begin(), c.end()), c.end());
@@ -791,7 +793,8 @@ Spectrum VolumeCache::probe(const Vec3& p, TrackingRng& rng, uint64_t* rays) con
   return acc / float(n);
 }
 
-bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skipped, uint64_t* rays) const {
+bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skipped, uint64_t* rays,
+                          Scratch* scratch) const {
   *skipped = false;
   Ray ray = ray_in;
   SurfaceHit h;
@@ -821,9 +824,16 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
   const int K = std::max(4, params_.fill_steps);
   const float dt = (seg.t1 - seg.t0) / float(K);
   const float ynorm = 1.0f / luminanceOf(Spectrum(1.0f));
-  std::vector<float> w(K), c(K);
-  std::vector<uint8_t> cov(K, 0);
-  std::vector<Vec3> pts(K);
+  // The scratch's buffers, reused across fill rays: w and pts are all written below before they are
+  // read, c before the interval search reads it; cov starts at 0.
+  std::vector<float>& w = scratch->w;
+  std::vector<float>& c = scratch->c;
+  std::vector<uint8_t>& cov = scratch->cov;
+  std::vector<Vec3>& pts = scratch->pts;
+  w.resize(K);
+  c.resize(K);
+  cov.assign(K, 0);
+  pts.resize(K);
   Spectrum T(1.0f);
   double wsum = 0;
   for (int j = 0; j < K; ++j) {
@@ -840,7 +850,7 @@ bool VolumeCache::propose(const Ray& ray_in, uint64_t key, Vec3* pos, bool* skip
     *skipped = true;
     return false;
   }
-  const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1);
+  const std::vector<uint32_t>& cand = candidates(ray, seg.t0, seg.t1, scratch);
   float t0[8], t1[8];
   for (uint32_t i : cand) {
     const int n = zoneIntervals(records_[i], ray, seg.t0, seg.t1, t0, t1, 8);
@@ -938,19 +948,22 @@ void VolumeCache::fill(const Camera& camera, tbb::task_arena& arena, VolumeCache
       std::vector<Vec3> pos(batch.size());
       std::vector<uint8_t> want(batch.size(), 0);
       arena.execute([&] {
-        tbb::parallel_for(size_t(0), batch.size(), [&](size_t i) {
-          if (!active[i]) return;
-          const uint32_t id = batch[i];
-          const Ray ray = camera.generateRay(basis, float(id % W) + 0.5f, float(id / W) + 0.5f);
-          uint64_t r = 0;
-          bool sk = false;
-          want[i] = propose(ray, id, &pos[i], &sk, &r) ? 1 : 0;
-          if (round == 0) {
-            ++segs;
-            if (sk) ++skipped;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, batch.size()), [&](const tbb::blocked_range<size_t>& rg) {
+          Scratch scratch;  // reused by the range's rays
+          for (size_t i = rg.begin(); i != rg.end(); ++i) {
+            if (!active[i]) continue;
+            const uint32_t id = batch[i];
+            const Ray ray = camera.generateRay(basis, float(id % W) + 0.5f, float(id / W) + 0.5f);
+            uint64_t r = 0;
+            bool sk = false;
+            want[i] = propose(ray, id, &pos[i], &sk, &r, &scratch) ? 1 : 0;
+            if (round == 0) {
+              ++segs;
+              if (sk) ++skipped;
+            }
+            if (!want[i]) active[i] = 0;
+            rays += r;
           }
-          if (!want[i]) active[i] = 0;
-          rays += r;
         });
       });
       std::vector<uint32_t> todo;
@@ -1045,7 +1058,7 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
   // caches and pt), so a pixel's samples are stratified over its area (what an emitter's outline
   // needs) and over the march step; the default surface term's numbers from the sample's own stream.
   const Camera::RayBasis basis = camera.rayBasis();
-  auto sample = [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Spectrum* out) {
+  auto sample = [&](int x, int y, int s, Sampler& sampler, TileCounters& tc, Scratch& scratch, Spectrum* out) {
     uint64_t& r = tc.rays;
     uint64_t relaxed_n = 0, points_n = 0;
     TrackingRng rng(hashCombine(hashCombine(settings.seed ^ 0x52454e44ULL, Sampler::pixelStream(x, y)), uint64_t(s)), 11);
@@ -1059,7 +1072,7 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
     Spectrum L(0.0f), T(1.0f);
     const Segment seg = mediumSegment(ray, tmax);
     if (seg.valid && std::isfinite(seg.t1)) {
-      const std::vector<uint32_t> cand = candidates(ray, seg.t0, seg.t1, 2.0f);
+      const std::vector<uint32_t>& cand = candidates(ray, seg.t0, seg.t1, &scratch, 2.0f);
       const int n = std::clamp(int(std::ceil((seg.t1 - seg.t0) / step)), 4, 1024);
       const float dt = (seg.t1 - seg.t0) / float(n);
       for (int j = 0; j < n; ++j) {
@@ -1096,7 +1109,7 @@ Image VolumeCache::render(const Camera& camera, const RenderSettings& settings, 
     return true;
   };
   TileCounters total;
-  Image img = renderTileLoop(camera, settings, arena, {}, &total, sample);
+  Image img = renderTileLoop<Scratch>(camera, settings, arena, {}, &total, sample);  // a Scratch per tile
   if (st) {
     st->rays += total.rays;
     st->render_misses += total.misses;

@@ -173,10 +173,21 @@ class VolumeCache {
     bool valid = false;
   };
   Segment mediumSegment(const Ray& ray, float tmax) const;
+  // The buffers of a fill ray's or camera sample's lookups, one per range of fill rays / per render
+  // tile: reused (cleared, capacity kept), so that propose() and the render's samples do not
+  // allocate once they have grown.
+  struct Scratch {
+    std::vector<uint32_t> cand;  // candidates()
+    std::vector<int> stack;      // RecordIndex::appendOverlapping's traversal
+    std::vector<float> w, c;     // propose()'s steps
+    std::vector<uint8_t> cov;
+    std::vector<Vec3> pts;
+  };
   // Proposes a record position on the camera ray (false: the ray is covered to chi or skipped).
-  bool propose(const Ray& ray, uint64_t key, Vec3* pos, bool* skipped, uint64_t* rays) const;
+  bool propose(const Ray& ray, uint64_t key, Vec3* pos, bool* skipped, uint64_t* rays, Scratch* s) const;
   Spectrum probe(const Vec3& p, TrackingRng& rng, uint64_t* rays) const;
-  std::vector<uint32_t> candidates(const Ray& ray, float t0, float t1, float grow = 1.0f) const;
+  // The records whose (grown) zone box the ray meets on [t0, t1], sorted ids; held in s->cand.
+  const std::vector<uint32_t>& candidates(const Ray& ray, float t0, float t1, Scratch* s, float grow = 1.0f) const;
   bool fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, Spectrum* phi, bool relaxed = false,
                    bool* relaxed_used = nullptr) const;
 

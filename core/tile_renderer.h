@@ -9,6 +9,8 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include <tbb/blocked_range.h>
@@ -80,7 +82,12 @@ inline std::vector<uint8_t> edgePixels(int W, int H, const std::vector<uint8_t>&
 // crosses carry most of a cache render's whole-image error at a few samples per pixel; the cache
 // renders' samples cost lookups only, so these pixels can take many more. Deterministic: which
 // pixels get them depends only on the first pass.
-template <typename SampleFn>
+//
+// TileState (optional): made once per tile and passed as `sample(x, y, s, sampler, counters, state,
+// &L)` to a sample function that takes it: buffers the samples of a tile reuse, so that they do not
+// allocate per sample. It must not carry values from one sample to the next (the image would depend
+// on the tiling).
+template <typename TileState = std::monostate, typename SampleFn>
 Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::task_arena& arena,
                      const ProgressCallback& progress, TileCounters* total, SampleFn&& sample) {
   const int W = camera.width, H = camera.height;
@@ -107,6 +114,7 @@ Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::
     const bool second = s0 > 0;
     Sampler sampler(settings.seed);
     TileCounters tc;
+    [[maybe_unused]] TileState state;
     Spectrum L;  // once per tile, not zero-filled per sample: `sample` sets it whenever it returns true
     for (int y = y0; y < y1; ++y)
       for (int x = x0; x < x1; ++x) {
@@ -116,7 +124,11 @@ Image renderTileLoop(const Camera& camera, const RenderSettings& settings, tbb::
         uint8_t flags = 0;
         for (int s = s0; s < s1; ++s) {
           tc.emitter = false;
-          const bool got = sample(x, y, s, sampler, tc, &L);
+          bool got;
+          if constexpr (std::is_invocable_v<SampleFn&, int, int, int, Sampler&, TileCounters&, TileState&, Spectrum*>)
+            got = sample(x, y, s, sampler, tc, state, &L);
+          else
+            got = sample(x, y, s, sampler, tc, &L);
           flags |= emitterFlag(tc.emitter);
           if (!got) continue;
           if (!L.isFinite()) {

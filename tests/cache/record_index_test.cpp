@@ -54,6 +54,17 @@ TEST(RecordIndex, PointQueriesMatchBruteForce) {
         boxes[i].lo.z <= q.hi.z && boxes[i].hi.z >= q.lo.z)
       want.push_back(i);
   EXPECT_EQ(idx.overlapping(q), want);
+  // The append form with the caller's buffers, reused across queries: keeps what out held, and
+  // sorted and made unique, the appended ids are the same.
+  std::vector<uint32_t> out{12345u};
+  std::vector<int> stack;
+  idx.appendOverlapping(q, &out, &stack);
+  idx.appendOverlapping(q, &out, &stack);
+  ASSERT_FALSE(out.empty());
+  EXPECT_EQ(out[0], 12345u);
+  std::sort(out.begin() + 1, out.end());
+  out.erase(std::unique(out.begin() + 1, out.end()), out.end());
+  EXPECT_EQ(std::vector<uint32_t>(out.begin() + 1, out.end()), want);
 }
 
 // The caches pad the world box by the largest zone on every side, so the scene, and every record,
