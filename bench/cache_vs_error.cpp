@@ -77,6 +77,7 @@ struct Row {
   double volume_records = 0, memory = 0, volume_record_bytes = 0, chi = 0;
   double knob = 0;  // volume-zone sweep: rho of the adaptive zones, a of the spheres
   std::string group;  // zone sweep with several --seeds: the setting without its seed
+  uint64_t seed = 11;  // the cache rows' render seed
   // Corridor scenes, ARIC rows: pt's relRMSE at this row's total time (whole image, away from
   // emitters), how it was read ("interpolated" / "extrapolated"; empty: not computed).
   double pt_err = 0, pt_err_ne = 0;
@@ -394,6 +395,7 @@ int main(int argc, char** argv) {
       row.chi = p.chi;
       row.knob = knob;
       row.group = group;
+      row.seed = seed;
       row.fill = res.stats.value("fill_seconds", 0.0);
       row.render = median(renders);
       row.total = res.stats.value("wall_seconds", 0.0) - first_render + row.render;
@@ -506,15 +508,32 @@ int main(int argc, char** argv) {
       }
       // Records at equal error: for each adaptive point, the fewest records each spherical kind
       // needs for that relRMSE, over all its settings and at each a, and adaptive / sphere (issue 7's
-      // target: <= 2/3 against sphere-harmonic).
+      // target: <= 2/3 against sphere-harmonic). With several --seeds only the rows of the adaptive
+      // row's own seed: the best of all seeds' spheres would be the luckiest noise draw.
+      uint64_t same_seed = 0;
       auto family = [&](const std::string& m, double knob) {
         std::vector<const Row*> v;
         for (const Row& r : rows)
-          if (r.scene == name && r.method == m && (std::isnan(knob) || r.knob == knob)) v.push_back(&r);
+          if (r.scene == name && r.method == m && (std::isnan(knob) || r.knob == knob) &&
+              (seeds.size() < 2 || r.seed == same_seed))
+            v.push_back(&r);
         return v;
       };
+      // --seeds: adaptive / sphere-harmonic (best of all a) per seed, for the summary below; where no
+      // sphere reaches the adaptive error, the ratio is at most adaptive / the most sphere records.
+      std::map<std::string, std::vector<std::pair<double, bool>>> seed_ratios;  // group -> (ratio, "<=")
       for (const Row& a : rows) {
         if (a.scene != name || a.method != "aric") continue;
+        same_seed = a.seed;
+        if (seeds.size() > 1) {
+          bool bound = false;
+          const auto fam = family("aric-sphere-harmonic", std::nan(""));
+          const double n = recordsAtError(fam, a.err, &bound);
+          double most = 0;
+          for (const Row* r : fam) most = std::max(most, r->volume_records);
+          if (std::isfinite(n)) seed_ratios[a.group].push_back({a.volume_records / n, false});
+          else if (most > 0) seed_ratios[a.group].push_back({a.volume_records / most, true});
+        }
         std::printf("%-8s equal error %.4f: adaptive %.0f volume records (%s)\n", name.c_str(), a.err, a.volume_records,
                     a.setting.c_str());
         for (const char* m : {"aric-sphere-min", "aric-sphere-harmonic"})
@@ -532,6 +551,18 @@ int main(int argc, char** argv) {
             else
               std::printf("           %-16s %-13s does not reach it\n", m + 5, at.c_str());
           }
+      }
+      for (const auto& [g, v] : seed_ratios) {
+        std::vector<double> r;
+        std::string each;
+        for (const auto& [ratio, at_most] : v) {
+          r.push_back(ratio);
+          each += (each.empty() ? "" : " ") + std::string(at_most ? "<=" : "") + std::to_string(ratio).substr(0, 4);
+        }
+        const long under = std::count_if(r.begin(), r.end(), [](double x) { return x <= 2.0 / 3.0; });
+        std::printf("%-8s over %zu seeds %s: adaptive/sphere-harmonic records at equal error (same seed) %s; median "
+                    "%.2f (an upper bound where '<=' entries count), %ld of %zu <= 0.667\n",
+                    name.c_str(), r.size(), g.c_str(), each.c_str(), median(r), under, r.size());
       }
       plot(rows, name, out + "/cache_vs_error_" + name + ".png", false);
       plot(rows, name, out + "/cache_vs_error_" + name + "_records.png", false, &Row::volume_records);
