@@ -251,14 +251,14 @@ std::vector<SceneRow> Journal::scenes() {
 
 void Journal::insertKeyframe(const KeyframeRow& k) {
   std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "INSERT OR REPLACE INTO keyframes(scene_id, medium, time, grid, file, bytes) VALUES(?,?,?,?,?,?)");
+  Stmt s(db_, "INSERT INTO keyframes(scene_id, medium, time, grid, file, bytes) VALUES(?,?,?,?,?,?)");
   s.bind(1, k.scene_id).bind(2, k.medium).bind(3, k.time).bind(4, k.grid).bind(5, k.file).bind(6, int64_t(k.bytes));
   s.run();
 }
 
 std::vector<KeyframeRow> Journal::keyframes(const std::string& scene_id) {
   std::lock_guard<std::mutex> lock(mutex_);
-  Stmt s(db_, "SELECT medium, time, grid, file, bytes FROM keyframes WHERE scene_id=? ORDER BY medium, time");
+  Stmt s(db_, "SELECT medium, time, grid, file, bytes FROM keyframes WHERE scene_id=? ORDER BY rowid");
   s.bind(1, scene_id);
   std::vector<KeyframeRow> out;
   while (s.step()) {

@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <shared_mutex>
 #include <string>
 #include <vector>
 
@@ -23,7 +24,10 @@ struct HeldScene {
   std::unique_ptr<Scene> scene;        // declared before tracer: the tracer refers to it
   std::unique_ptr<RayTracer> tracer;
   std::shared_ptr<CacheState> cache;
-  std::vector<KeyframeRow> keyframes;
+  std::vector<KeyframeRow> keyframes;  // added with AddKeyframe, in insertion order
+  // Guards keyframes and the media's keyframe lists: written (exclusive) when a keyframe is
+  // attached, which also holds work_mutex; read (shared) by ListScenes, which does not.
+  mutable std::shared_mutex keyframe_mutex;
   // Held while a job renders or the cache is read, snapshotted, restored or extended: CacheState
   // and the scene's media are not shared between concurrent writers.
   std::timed_mutex work_mutex;

@@ -1,10 +1,12 @@
 #include "server/services.h"
 
 #include <algorithm>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
 #include <set>
+#include <shared_mutex>
 
 #include <spdlog/spdlog.h>
 
@@ -148,6 +150,7 @@ void fillSceneInfo(const HeldScene& h, v1::SceneInfo* out) {
   out->set_bytes(h.bytes);
   out->set_source(h.source);
   out->set_loaded_at(h.loaded_at);
+  std::shared_lock<std::shared_mutex> lock(h.keyframe_mutex);  // AddKeyframe changes both below
   uint32_t total = 0;
   for (const auto& m : h.scene->media) total += uint32_t(m->keyframes().size());
   out->set_media_keyframes(total);
@@ -158,6 +161,14 @@ void fillSceneInfo(const HeldScene& h, v1::SceneInfo* out) {
     kf->set_bytes(k.bytes);
     kf->set_medium(k.medium);
   }
+}
+
+// `e` with the daemon's copy of a file (`copy`) replaced by the file as the user named it.
+InputError namingUserFile(const InputError& e, const std::string& copy, const std::string& shown) {
+  const std::string file = e.file().empty() ? std::string("<input>") : e.file();
+  std::string msg = std::string(e.what()).substr(file.size() + (e.field().empty() ? 0 : 2 + e.field().size()) + 2);
+  for (size_t p; (p = msg.find(copy)) != std::string::npos;) msg.replace(p, copy.size(), shown);
+  return InputError(e.file() == copy ? shown : e.file(), e.field(), msg);
 }
 
 std::string stagingDir(const ServerConfig& c) {
@@ -376,17 +387,23 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
     const v1::KeyframeBegin begin = m.begin();
     auto held = d_.scenes.get(begin.scene_id());
     if (!held) throw NotFoundError("no scene '" + begin.scene_id() + "' is held");
-    if (!std::isfinite(begin.time()) || begin.time() < 0)
-      throw InputError("", "KeyframeBegin.time", "expected a finite simulation time >= 0 s");
+    if (!std::isfinite(begin.time()) || begin.time() < 0 || begin.time() > kMaxKeyframeTime) {
+      char got[32];
+      std::snprintf(got, sizeof got, "%g", begin.time());
+      throw InputError("", "KeyframeBegin.time", std::string("expected a simulation time in [0, 1e9] s, got ") + got);
+    }
     KeyframeRow row;
     row.scene_id = begin.scene_id();
-    row.medium = begin.medium();
+    // The medium's real name ("" = the scene's first): the journal and SceneInfo say which medium it is.
+    Medium& medium = keyframeMedium(*held, begin.medium());
+    row.medium = medium.name();
     row.grid = begin.grid().empty() ? "extinction" : begin.grid();
     row.time = begin.time();
-    std::string source_path;
+    std::string source_path, shown;  // shown: the file as the user named it, for messages
     DirGuard staging;
     if (!begin.server_path().empty()) {
       source_path = resolveInsideRoot(d_.config.scene_root, begin.server_path(), "server_path");
+      shown = begin.server_path();
       row.bytes = fs::file_size(source_path);
       if (row.bytes > d_.config.limits.max_keyframe_bytes) throw LimitError("keyframe larger than max_keyframe_bytes");
     } else {
@@ -414,35 +431,51 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
       rx.finish();
       if (name.empty()) throw InputError("", "AddKeyframe", "no file was uploaded");
       source_path = (fs::path(staging.dir) / name).string();
+      shown = "uploaded keyframe " + name;
       row.bytes = rx.bytes();
     }
-    char stem[64];
-    std::snprintf(stem, sizeof stem, "t%012.4f", row.time);
+    // One file per keyframe: the medium's keyframe times are unique floats, so the exact bits of
+    // float(time) name it (the 4 decimals are for people; 100.00001 and 100.00002 differ in the bits).
+    const float ftime = float(row.time);
+    uint32_t bits = 0;
+    std::memcpy(&bits, &ftime, sizeof bits);
+    char stem[80];
+    std::snprintf(stem, sizeof stem, "t%012.4f_%08x", row.time, unsigned(bits));
     const fs::path kdir = fs::path(d_.config.data_dir) / "scenes" / row.scene_id / "keyframes";
     fs::create_directories(kdir);
     const fs::path dest = kdir / ((row.medium.empty() ? std::string("medium0") : row.medium) + "_" + stem + ".vdb");
     const fs::path tmp = dest.string() + ".part";
     fs::copy_file(source_path, tmp, fs::copy_options::overwrite_existing);
     row.file = dest.string();
+    KeyframeAttach attached = KeyframeAttach::Added;
     {
       // Validate and attach under the scene's work lock: no job renders while the medium changes.
       std::unique_lock<std::timed_mutex> lock(held->work_mutex, std::defer_lock);
       while (!lock.try_lock_for(std::chrono::milliseconds(200)))
         if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while waiting for the scene"};
-      KeyframeRow attach = row;
-      attach.file = tmp.string();
       try {
-        addKeyframeToScene(*held, attach);
+        attached = addKeyframeToScene(*held, row, tmp.string());
+      } catch (const InputError& e) {
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw namingUserFile(e, tmp.string(), shown);
       } catch (...) {
         std::error_code ec;
         fs::remove(tmp, ec);
         throw;
       }
-      fs::rename(tmp, dest);
-      d_.journal.insertKeyframe(row);
-      held->keyframes.push_back(row);
+      if (attached == KeyframeAttach::AlreadyHeld) {  // the same smoke again: the held file stays
+        std::error_code ec;
+        fs::remove(tmp, ec);
+      } else {
+        fs::rename(tmp, dest);
+        d_.journal.insertKeyframe(row);
+      }
     }
-    slog()->info("scene '{}': keyframe t={} s added ({} bytes, medium '{}', grid '{}')", row.scene_id, row.time,
+    slog()->info("scene '{}': keyframe t={} s {} ({} bytes, medium '{}', grid '{}')", row.scene_id, row.time,
+                 attached == KeyframeAttach::Added    ? "added"
+                 : attached == KeyframeAttach::Listed ? "listed (the scene's own keyframe, the same smoke)"
+                                                      : "already held (the same smoke; nothing changed)",
                  row.bytes, row.medium, row.grid);
     resp->set_time(row.time);
     resp->set_file(dest.filename().string());

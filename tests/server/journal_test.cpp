@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 using namespace smokevis::server;
 namespace fs = std::filesystem;
@@ -117,6 +118,25 @@ TEST(Journal, ScenesAndKeyframes) {
   // Replacing a scene drops the keyframes of its previous version.
   j.upsertScene({"cornell", "upload", "/d/z", "scene.json", "ghi", "t", 11});
   EXPECT_TRUE(j.keyframes("cornell").empty());
+}
+
+TEST(Journal, KeyframesComeBackInTheOrderTheyWereAdded) {
+  // A restart replays them in this order; with an earlier journal's rows for one medium spelt two
+  // ways ("" and "smoke") the later one must win after the restart as it did before.
+  TempDir t;
+  const std::string path = (t.p / "journal.sqlite").string();
+  {
+    Journal j(path);
+    j.upsertScene({"corr", "upload", "/d/x", "scene.json", "abc", "t", 10});
+    j.insertKeyframe({"corr", "smoke", "extinction", "/d/b.vdb", 90, 1});
+    j.insertKeyframe({"corr", "", "extinction", "/d/a.vdb", 100, 1});
+    j.insertKeyframe({"corr", "smoke", "extinction", "/d/c.vdb", 100, 1});
+    j.insertKeyframe({"corr", "alpha", "extinction", "/d/d.vdb", 5, 1});
+  }
+  Journal j(path);
+  std::vector<std::string> files;
+  for (const auto& k : j.keyframes("corr")) files.push_back(k.file);
+  EXPECT_EQ(files, (std::vector<std::string>{"/d/b.vdb", "/d/a.vdb", "/d/c.vdb", "/d/d.vdb"}));
 }
 
 TEST(Journal, RefusesAFileThatIsNotAJournal) {
