@@ -1,5 +1,6 @@
 #include "server/config.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -47,6 +48,10 @@ void loadConfigFile(const std::string& path, ServerConfig& c) {
   str(j, "tls_cert", c.tls_cert, "");
   str(j, "tls_key", c.tls_key, "");
   str(j, "log_level", c.log_level, "");
+  if (std::find(kLogLevels.begin(), kLogLevels.end(), c.log_level) == kLogLevels.end())
+    throw InputError(path, "/log_level", "expected one of trace, debug, info, warn, error, critical, off");
+  if (j.contains("listen"))
+    if (const std::string err = listenAddressError(c.listen); !err.empty()) throw InputError(path, "/listen", err);
   if (j.contains("token_file")) {
     std::string f;
     str(j, "token_file", f, "");
@@ -72,7 +77,8 @@ void loadConfigFile(const std::string& path, ServerConfig& c) {
     num(l, "max_keyframe_bytes", L.max_keyframe_bytes, "/limits", 1, 1e13);
     num(l, "max_width", L.max_width, "/limits", 1, 65536);
     num(l, "max_height", L.max_height, "/limits", 1, 65536);
-    num(l, "max_pixels", L.max_pixels, "/limits", 1, 4.3e9);
+    // 2^26, the scene loader's limit: pixel ids are 32-bit (core/scene_loader.cpp).
+    num(l, "max_pixels", L.max_pixels, "/limits", 1, double(1 << 26));
     num(l, "max_spp", L.max_spp, "/limits", 1, 1 << 24);
     num(l, "max_frames", L.max_frames, "/limits", 1, 1e7);
     num(l, "max_queued_jobs", L.max_queued_jobs, "/limits", 1, 1e7);
@@ -80,6 +86,20 @@ void loadConfigFile(const std::string& path, ServerConfig& c) {
     num(l, "max_message_bytes", L.max_message_bytes, "/limits", 65536, 1 << 30);
     num(l, "stream_chunk_bytes", L.stream_chunk_bytes, "/limits", 1024, 1 << 20);
   }
+}
+
+std::string listenAddressError(const std::string& listen) {
+  if (listen.rfind("unix:", 0) == 0) return "";
+  const auto colon = listen.rfind(':');
+  const std::string host = colon == std::string::npos ? "" : listen.substr(0, colon);
+  const std::string port = colon == std::string::npos ? "" : listen.substr(colon + 1);
+  const std::string want = "; expected HOST:PORT with PORT in 0..65535 (0 = any free port), e.g. 127.0.0.1:50051";
+  if (colon == std::string::npos) return "listen address '" + listen + "' has no port" + want;
+  if (host.empty() || (host[0] == '[' && host.back() != ']')) return "listen address '" + listen + "' has no host" + want;
+  if (port.empty() || port.size() > 5 || port.find_first_not_of("0123456789") != std::string::npos ||
+      std::stoi(port) > 65535)
+    return "listen address '" + listen + "' has no valid port" + want;
+  return "";
 }
 
 bool isLoopbackAddress(const std::string& listen) {

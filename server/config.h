@@ -3,6 +3,7 @@
 // defaults. Limits protect the daemon from client input; docs/operations.md lists them.
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace smokevis::server {
 
@@ -12,7 +13,7 @@ struct Limits {
   uint64_t max_triangles = 20'000'000;
   uint64_t max_keyframe_bytes = 2ull << 30;    // one .vdb upload
   int max_width = 8192, max_height = 8192;
-  uint64_t max_pixels = 16'777'216;            // width * height of one frame
+  uint64_t max_pixels = 16'777'216;            // width * height of one frame (at most 2^26)
   int max_spp = 65536;
   uint32_t max_frames = 10000;                 // instants of one study
   uint32_t max_queued_jobs = 1000;             // queued + running
@@ -36,6 +37,12 @@ struct ServerConfig {
 
 // Applies a JSON config file's fields onto `config` (unknown fields are an error naming them).
 void loadConfigFile(const std::string& path, ServerConfig& config);
+
+// The spdlog levels --log-level and "log_level" accept.
+inline const std::vector<std::string> kLogLevels{"trace", "debug", "info", "warn", "error", "critical", "off"};
+
+// "" when `listen` is HOST:PORT with PORT in 0..65535 (or a unix: socket); otherwise what is wrong.
+std::string listenAddressError(const std::string& listen);
 
 // True for 127.0.0.0/8, [::1], localhost and unix: sockets.
 bool isLoopbackAddress(const std::string& listen);

@@ -42,8 +42,8 @@ JobManager::~JobManager() {
 }
 
 void JobManager::start() {
-  const int requeued = journal_.requeueRunning();
-  size_t queued = 0, finished = 0;
+  const int crashed = journal_.requeueRunning();  // running when the daemon died: no checkpoint
+  size_t queued = 0, finished = 0, resumed = 0;
   for (JobRow& row : journal_.jobs()) {
     auto job = std::make_shared<Job>();
     job->v.row = row;
@@ -55,13 +55,15 @@ void JobManager::start() {
     if (row.state == JobState::Queued) {
       queue_.insert({-row.priority, row.seq, row.id});
       ++queued;
+      resumed += row.attempts > 0;  // started before: checkpointed at a shutdown, or cut off by a crash
     } else {
       ++finished;
     }
     jobs_[row.id] = job;
   }
-  jlog()->info("journal: {} job(s) to run ({} interrupted by the last shutdown or crash resume), {} finished",
-               queued, requeued, finished);
+  jlog()->info("journal: {} job(s) to run ({} interrupted by a shutdown or crash resume, {} of them cut off by a "
+               "crash), {} finished",
+               queued, resumed, crashed, finished);
   for (int i = 0; i < config_.max_concurrent_jobs; ++i) workers_.emplace_back([this] { workerLoop(); });
 }
 
@@ -182,6 +184,14 @@ void JobManager::finish(const std::shared_ptr<Job>& job, JobState state, const s
   bump(*job);
 }
 
+void JobManager::checkpoint(const std::shared_ptr<Job>& job, const std::string& why) {
+  jlog()->info("job {}: {}; it resumes on restart", job->v.row.id, why);
+  journal_.requeue(job->v.row.id);
+  std::lock_guard<std::mutex> lock(mutex_);
+  job->v.row.state = JobState::Queued;
+  bump(*job);
+}
+
 void JobManager::workerLoop() {
   for (;;) {
     std::shared_ptr<Job> job;
@@ -277,7 +287,7 @@ void JobManager::runJob(const std::shared_ptr<Job>& job) {
       if (job->cancel || interrupt_) break;
     if (!work.owns_lock()) {
       if (job->cancel) finish(job, JobState::Cancelled, "cancelled", "");
-      else journal_.requeue(id);
+      else checkpoint(job, "interrupted by shutdown while waiting for its scene");
       return;
     }
     const json cache_before = cacheStateStats(*held->cache);
@@ -289,11 +299,7 @@ void JobManager::runJob(const std::shared_ptr<Job>& job) {
       jlog()->info("job {}: cancelled after {} frame(s)", id, r.frames.size());
       finish(job, JobState::Cancelled, "cancelled by request", "");
     } else if (r.cancelled) {
-      jlog()->info("job {}: interrupted by shutdown after {} new frame(s); it resumes on restart", id, r.frames.size());
-      journal_.requeue(id);
-      std::lock_guard<std::mutex> lock(mutex_);
-      job->v.row.state = JobState::Queued;
-      bump(*job);
+      checkpoint(job, "interrupted by shutdown after " + std::to_string(r.frames.size()) + " new frame(s)");
     } else {
       jlog()->info("job {}: succeeded, {} frame(s) rendered in {:.2f} s; cache records {} -> {} ({} bytes)", id,
                    r.frames.size(), secs, cache_before.value("records", 0), cache_after.value("records", 0),

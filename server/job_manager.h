@@ -64,6 +64,8 @@ class JobManager {
   void workerLoop();
   void runJob(const std::shared_ptr<Job>& job);
   void bump(Job& job);  // caller holds mutex_
+  // Shutdown interrupted a running job: QUEUED in the journal and in memory; it resumes on restart.
+  void checkpoint(const std::shared_ptr<Job>& job, const std::string& why);
   void finish(const std::shared_ptr<Job>& job, JobState state, const std::string& error, const std::string& stats);
 
   Journal& journal_;

@@ -6,9 +6,14 @@
 //
 // Binds loopback by default; any other address needs TLS and a token. SIGTERM/SIGINT drain: no
 // new job starts, running jobs get drain_seconds, then are checkpointed (they resume on restart).
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -58,6 +63,37 @@ void setupLogging(const std::string& level) {
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ [%n] %v");
 }
 
+// Holds an exclusive flock on DATA/smokevisd.lock for the daemon's lifetime (the kernel drops it
+// when the process ends, also on kill -9); the file holds the holder's pid for the message.
+class DataDirLock {
+ public:
+  explicit DataDirLock(const std::string& data_dir) {
+    const std::string path = (fs::path(data_dir) / "smokevisd.lock").string();
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) throw std::runtime_error("cannot open " + path + ": " + std::strerror(errno));
+    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+      const int err = errno;
+      char buf[32] = {0};
+      const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+      const std::string pid = trim(n > 0 ? std::string(buf, size_t(n)) : std::string());
+      ::close(fd_);
+      if (err != EWOULDBLOCK) throw std::runtime_error("cannot lock " + path + ": " + std::strerror(err));
+      throw std::runtime_error("the data directory " + data_dir + " is in use by another smokevisd" +
+                               (pid.empty() ? std::string() : " (pid " + pid + ")") +
+                               "; stop it first, or give this one another --data-dir");
+    }
+    const std::string pid = std::to_string(::getpid()) + "\n";
+    if (::ftruncate(fd_, 0) != 0 || ::pwrite(fd_, pid.data(), pid.size(), 0) != ssize_t(pid.size()))
+      throw std::runtime_error("cannot write " + path + ": " + std::strerror(errno));
+  }
+  ~DataDirLock() { ::close(fd_); }
+  DataDirLock(const DataDirLock&) = delete;
+  DataDirLock& operator=(const DataDirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 int run(int argc, char** argv) {
   ServerConfig cfg;
   std::string config_file, token_file;
@@ -67,12 +103,13 @@ int run(int argc, char** argv) {
   app.add_option("--listen", listen_opt, "address to bind (default 127.0.0.1:50051; port 0 = any free port)");
   app.add_option("--data-dir", data_opt, "journal, results, scenes and snapshots (required)");
   app.add_option("--config", config_file, "JSON config file (docs/operations.md)");
-  app.add_option("--max-concurrent-jobs", jobs_opt, "jobs running at once (default 1)");
+  app.add_option("--max-concurrent-jobs", jobs_opt, "jobs running at once (default 1)")->check(CLI::Range(1, 256));
   app.add_option("--tls-cert", cert_opt, "PEM server certificate (required with --tls-key for non-loopback)");
   app.add_option("--tls-key", key_opt, "PEM private key");
   app.add_option("--token-file", token_file, "file holding the bearer token clients must send (or env SMOKEVIS_TOKEN)");
   app.add_option("--scene-root", root_opt, "directory inside which LoadScenePath / keyframe server paths resolve");
-  app.add_option("--log-level", level_opt, "trace, debug, info, warn, error");
+  app.add_option("--log-level", level_opt, "trace, debug, info, warn, error, critical, off")
+      ->check(CLI::IsMember(kLogLevels));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -90,6 +127,10 @@ int run(int argc, char** argv) {
   else if (const char* t = std::getenv("SMOKEVIS_TOKEN"); t && *t && cfg.token.empty()) cfg.token = trim(t);
   if (cfg.data_dir.empty()) {
     std::cerr << "smokevisd: --data-dir DIR is required\n";
+    return 2;
+  }
+  if (const std::string err = listenAddressError(cfg.listen); !err.empty()) {
+    std::cerr << "smokevisd: " << err << "\n";
     return 2;
   }
   setupLogging(cfg.log_level);
@@ -116,6 +157,9 @@ int run(int argc, char** argv) {
   signal(SIGPIPE, SIG_IGN);
 
   fs::create_directories(cfg.data_dir);
+  // One daemon per data directory: a second one would empty staging/ under the first one's
+  // uploads, run its queued jobs again and remove its listen_address.
+  const DataDirLock data_lock(cfg.data_dir);
   for (const char* d : {"jobs", "scenes", "snapshots", "staging"}) fs::create_directories(fs::path(cfg.data_dir) / d);
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(fs::path(cfg.data_dir) / "staging")) fs::remove_all(e.path(), ec);
@@ -144,6 +188,9 @@ int run(int argc, char** argv) {
   }
   int port = 0;
   builder.AddListeningPort(cfg.listen, creds, &port);
+  // gRPC sets SO_REUSEPORT by default: a second daemon on a port in use would bind it too and
+  // share its connections. Without it, the bind fails and the daemon says so.
+  builder.AddChannelArgument(GRPC_ARG_ALLOW_REUSEPORT, 0);
   builder.SetMaxReceiveMessageSize(cfg.limits.max_message_bytes);
   builder.SetMaxSendMessageSize(cfg.limits.max_message_bytes);
   builder.RegisterService(&scene_service);
@@ -151,7 +198,9 @@ int run(int argc, char** argv) {
   builder.RegisterService(&cache_service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || (port == 0 && cfg.listen.rfind("unix:", 0) != 0)) {
-    log->critical("cannot listen on {}", cfg.listen);
+    log->critical("cannot listen on {}: the address is in use (another smokevisd?) or not an address of this "
+                  "machine; pick another --listen port, or 127.0.0.1:0 for any free one",
+                  cfg.listen);
     return 1;
   }
   std::string bound = cfg.listen;

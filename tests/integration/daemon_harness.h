@@ -58,9 +58,12 @@ struct ProcResult {
   std::string out, err;
 };
 
-// Runs build/bin/<prog> args..., env additions, waits; returns exit code and output.
+// Runs build/bin/<prog> args..., env additions, waits; returns exit code and output. With
+// `timeout_seconds` > 0 a program still running then is stopped (SIGTERM) and rc is -1 (for
+// programs that must refuse to start, such as a second smokevisd).
 inline ProcResult runProgram(const std::string& prog, const std::vector<std::string>& args,
-                             const std::map<std::string, std::string>& env = {}, const fs::path& cwd = {}) {
+                             const std::map<std::string, std::string>& env = {}, const fs::path& cwd = {},
+                             int timeout_seconds = 0) {
   static int counter = 0;
   const fs::path tmp = fs::temp_directory_path() / ("smokevis_proc_" + std::to_string(::getpid()) + "_" +
                                                     std::to_string(__atomic_fetch_add(&counter, 1, __ATOMIC_SEQ_CST)));
@@ -82,9 +85,23 @@ inline ProcResult runProgram(const std::string& prog, const std::vector<std::str
     _exit(127);
   }
   int status = 0;
-  ::waitpid(pid, &status, 0);
+  bool timed_out = false;
+  if (timeout_seconds > 0) {
+    int polls = timeout_seconds * 100;
+    while (::waitpid(pid, &status, WNOHANG) != pid) {
+      if (--polls < 0) {
+        timed_out = true;
+        ::kill(pid, SIGTERM);
+        ::waitpid(pid, &status, 0);
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  } else {
+    ::waitpid(pid, &status, 0);
+  }
   ProcResult r;
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.rc = timed_out ? -1 : WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.out = readFileText(out);
   r.err = readFileText(err);
   fs::remove(out);
