@@ -115,6 +115,7 @@ std::vector<FrameSpec> planFrames(const Study& study, const Scene& scene) {
       throw InputError(study.file, "/resolution", "the scene camera has no resolution; set [width, height]");
     frames.push_back(f);
   }
+  checkSignObjects(study, scene);  // a visibility study's sign objects are in this scene: before any frame renders
   return frames;
 }
 

@@ -57,6 +57,13 @@ ExtinctionFn sceneExtinction(const Scene& scene);
 nlohmann::json runStudyVisibility(const Study& study, const Scene& scene, const RayTracer& tracer, CacheState* cache,
                                   const std::string& out_dir, int threads, const std::function<bool()>& keep_going);
 
+// A visibility study rendering its signs: every sign that names an `object` names one of `scene`
+// with area. Throws InputError naming the signs-and-routes file and /signs/<i>/object (or, for
+// signs and routes inlined in the study, the study and /visibility/signs_routes/signs/<i>/object).
+// planFrames() calls it, so the daemon refuses such a study at submit and the in-process runner
+// before rendering.
+void checkSignObjects(const Study& study, const Scene& scene);
+
 // "t000012.5_corridor_p3_EXIT-1": a file-name-safe stem for a row's frames.
 std::string rowFrameStem(const VisibilityRow& row);
 

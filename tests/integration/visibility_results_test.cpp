@@ -8,11 +8,11 @@ using namespace smokevis::test;
 
 namespace {
 
-fs::path writeVisibilityStudy(const fs::path& dir) {
+fs::path writeVisibilityStudy(const fs::path& dir, const std::string& sign_object = "exit_sign") {
   fs::create_directories(dir);
   std::ofstream(dir / "signs_routes.json") << R"({"format": "smokevis-signs-routes/1", "v_max": 30, "step": 0.05,
   "signs": [{"id": "exit-door", "type": "emitting", "position": [9.98, 1.0, 2.2], "normal": [-1, 0, 0],
-             "object": "exit_sign"}],
+             "object": ")" << sign_object << R"("}],
   "routes": [{"id": "r", "points": [[2.0, 1.0, 0.0], [8.0, 1.0, 0.0]], "eye_height": 1.8, "spacing": 6.0}]})";
   const fs::path p = dir / "study.json";
   std::ofstream(p) << R"({"format": "smokevis-study/1", "name": "vis-it", "scene": ")"
@@ -45,5 +45,30 @@ TEST(DaemonVisibility, ResultsOfAVisibilityStudyStreamToTheClient) {
             smokevis::sha256File((t.path / "local" / "rows.csv").string()))
       << "daemon:\n" << rows << "in-process:\n" << readFileText(t.path / "local" / "rows.csv");
   expectSameImages(t.path / "local", t.path / "remote");
+  EXPECT_EQ(d.terminate(), 0);
+}
+
+TEST(DaemonVisibility, ASignNamingNoSceneObjectIsRefusedBeforeAnythingRenders) {
+  TempDir t("visobj");
+  const fs::path study = writeVisibilityStudy(t.path / "s", "exit_sing");
+  // In-process: the signs file is named, with the field in it; no frame is written.
+  ProcResult r = runClient({"study", study.string(), "--out", (t.path / "local").string(), "--quiet"});
+  EXPECT_EQ(r.rc, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find((t.path / "s" / "signs_routes.json").string() + ": /signs/0/object: no object named 'exit_sing'"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(t.path / "local") && !fs::is_empty(t.path / "local")) << "frames were rendered first";
+
+  // Daemon: refused at submit (INVALID_ARGUMENT, exit 2), no job. The client sends the signs and
+  // routes inlined in the study, so the field is named inside the submitted study.
+  Daemon d(t.path / "data");
+  d.start();
+  r = runClient({"--server", d.address(), "study", "submit", study.string()});
+  EXPECT_EQ(r.rc, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("/visibility/signs_routes/signs/0/object: no object named 'exit_sing'"), std::string::npos)
+      << r.err;
+  EXPECT_EQ(r.err.find(d.dataDir().string()), std::string::npos) << "names the daemon's copy of the scene: " << r.err;
+  r = runClient({"--server", d.address(), "job", "list"});
+  EXPECT_EQ(r.out.find("j-"), std::string::npos) << r.out;
   EXPECT_EQ(d.terminate(), 0);
 }
