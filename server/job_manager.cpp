@@ -233,6 +233,7 @@ void JobManager::runJob(const std::shared_ptr<Job>& job) {
     opt.out_dir = job->v.dir;
     opt.method = job->v.row.method;
     opt.threads = config_.threads_per_job;
+    opt.attempts = job->v.row.attempts;  // into study_stats.json too (docs/study-format.md)
     {
       std::lock_guard<std::mutex> lock(mutex_);
       for (const FrameRow& f : job->v.frames) {

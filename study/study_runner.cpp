@@ -295,6 +295,7 @@ StudyRunResult runStudy(const Study& study, const Scene& scene, const RayTracer&
              {"wall_seconds", elapsed()},
              {"frame_seconds", json::array()},
              {"frames", frame_stats}};
+  if (opt.attempts > 0) st["attempts"] = opt.attempts;
   for (const auto& fsx : frame_stats) st["frame_seconds"].push_back(fsx.value("seconds", 0.0));
   for (const char* k : {"records_created", "records_reused", "records_extended"})
     st[k] = totals.contains(k) ? totals[k] : json(0);

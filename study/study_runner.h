@@ -55,6 +55,9 @@ struct StudyRunOptions {
   // Frames already finished by an earlier run (the daemon's journal): not rendered again; their
   // stats go into study_stats.json as they are.
   std::map<int, nlohmann::json> done;
+  // The daemon's count of this job's starts (> 1: resumed after a restart); > 0 is recorded as
+  // `attempts` in study_stats.json. 0 (in-process runs): not recorded.
+  int attempts = 0;
   // Return false to cancel. Called between frames and during each frame (rate-limited by the renderer).
   std::function<bool(const StudyProgress&)> progress;
   // Called once per rendered frame, after its files are durably on disk.

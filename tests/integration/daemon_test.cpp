@@ -130,6 +130,9 @@ TEST(Daemon, KillDashNineMidJobResumesWithoutLosingOrDuplicatingFrames) {
   const auto stats = nlohmann::json::parse(last.stats_json());
   EXPECT_LE(stats["frames_rendered_this_run"].get<int>(), frames - int(done_before))
       << "frames finished before the kill were rendered again";
+  // study_stats.json, as the daemon keeps it and as the client receives it, says so too.
+  const auto file_stats = nlohmann::json::parse(readFileText(d.dataDir() / "jobs" / id / "study_stats.json"));
+  EXPECT_EQ(file_stats.value("attempts", 0), 2) << file_stats.dump();
   // The daemon's result directory holds each frame once, nothing half-written.
   int exr = 0;
   for (const auto& e : fs::directory_iterator(d.dataDir() / "jobs" / id)) {
