@@ -153,9 +153,7 @@ nlohmann::json cacheStateStats(const CacheState& st) {
             {"aric.volume", nv},
             {"aric.spatiotemporal.surface", nts},
             {"aric.spatiotemporal.volume", ntv}}},
-          {"memory_bytes", mem},
-          {"hits", 0},
-          {"misses", 0}};
+          {"memory_bytes", mem}};
 }
 
 }  // namespace smokevis

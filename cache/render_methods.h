@@ -97,8 +97,9 @@ MethodResult renderSpatioTemporal(const Scene& scene, const RayTracer& tracer, c
 // --- daemon hooks: statistics and snapshots of a CacheState ---------------------------------------
 // The daemon calls these with no render running on `state` (it holds the scene's lock).
 struct CacheSnapshot;  // cache/snapshot.h: versioned, checksummed container of record sections
-// {"records": N, "records_by_kind": {"aric.surface": n, ...}, "memory_bytes": B, "hits": h,
-//  "misses": m, ...anything else the caches want to report}
+// {"records": N, "records_by_kind": {"aric.surface": n, ...}, "memory_bytes": B, ...anything else
+//  the caches want to report}. Lookups are not counted per CacheState (each render's stats have
+//  render_misses / volume_render_misses), so there are no hit or miss counts here.
 nlohmann::json cacheStateStats(const CacheState& state);
 // The records as sections (one per record kind); meta["payload_version"] versions their encoding.
 // scene / tracer: those the state was filled for (cache/cache_snapshot.h: keys are stored without

@@ -319,7 +319,7 @@ const CommandRegistration reg(310, [](CLI::App& app) {
   // cache
   auto* cache = app.add_subcommand("cache", "The daemon's per-scene caches");
   cache->require_subcommand(1);
-  auto* stats = cache->add_subcommand("stats", "Records by kind, memory, hits and misses");
+  auto* stats = cache->add_subcommand("stats", "Records by kind and memory");
   stats->add_option("SCENE_ID", a.id);
   addRemoteFlags(stats);
   stats->callback([] {
@@ -329,8 +329,7 @@ const CommandRegistration reg(310, [](CLI::App& app) {
     v1::CacheStatsResponse resp;
     check(r.cache().GetCacheStats(r.context().get(), req, &resp), "cache stats");
     for (const auto& s : resp.scenes()) {
-      std::cout << s.scene_id() << ": " << s.records() << " records, " << s.memory_bytes() << " bytes, " << s.hits()
-                << " hits, " << s.misses() << " misses\n";
+      std::cout << s.scene_id() << ": " << s.records() << " records, " << s.memory_bytes() << " bytes\n";
       for (const auto& [k, n] : s.records_by_kind()) std::cout << "  " << k << ": " << n << "\n";
       std::cout << "  " << s.stats_json() << "\n";
     }

@@ -641,8 +641,7 @@ grpc::Status CacheServiceImpl::GetCacheStats(grpc::ServerContext* ctx, const v1:
         for (auto it = st["records_by_kind"].begin(); it != st["records_by_kind"].end(); ++it)
           if (it.value().is_number()) (*s->mutable_records_by_kind())[it.key()] = it.value().get<uint64_t>();
       s->set_memory_bytes(st.value("memory_bytes", uint64_t(0)));
-      s->set_hits(st.value("hits", uint64_t(0)));
-      s->set_misses(st.value("misses", uint64_t(0)));
+      // hits and misses (fields 5-6) are reserved: the caches do not count lookups per CacheState.
       s->set_stats_json(st.dump());
     }
     return grpc::Status::OK;

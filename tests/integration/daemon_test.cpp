@@ -383,6 +383,9 @@ TEST(Daemon, HealthServiceAndCacheSnapshots) {
   r = runClient({"--server", d.address(), "cache", "stats"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(r.out.find("box: "), std::string::npos) << r.out;
+  // No hit or miss counts: the caches do not count lookups (GetCacheStats fields 5-6 are reserved).
+  EXPECT_EQ(r.out.find("hits"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("misses"), std::string::npos) << r.out;
   r = runClient({"--server", d.address(), "cache", "snapshot", "box", "--name", "s1"});
   ASSERT_EQ(r.rc, 0) << r.err;
   r = runClient({"--server", d.address(), "cache", "restore", "box", "s1"});
