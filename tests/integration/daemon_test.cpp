@@ -135,6 +135,9 @@ TEST(Daemon, KillDashNineMidJobResumesWithoutLosingOrDuplicatingFrames) {
   const auto stats = nlohmann::json::parse(last.stats_json());
   EXPECT_LE(stats["frames_rendered_this_run"].get<int>(), frames - int(done_before))
       << "frames finished before the kill were rendered again";
+  // study_stats.json, as the daemon keeps it and as the client receives it, says so too.
+  const auto file_stats = nlohmann::json::parse(readFileText(d.dataDir() / "jobs" / id / "study_stats.json"));
+  EXPECT_EQ(file_stats.value("attempts", 0), 2) << file_stats.dump();
   // The daemon's result directory holds each frame once, nothing half-written.
   int exr = 0;
   for (const auto& e : fs::directory_iterator(d.dataDir() / "jobs" / id)) {
@@ -385,6 +388,9 @@ TEST(Daemon, HealthServiceAndCacheSnapshots) {
   r = runClient({"--server", d.address(), "cache", "stats"});
   ASSERT_EQ(r.rc, 0) << r.err;
   EXPECT_NE(r.out.find("box: "), std::string::npos) << r.out;
+  // No hit or miss counts: the caches do not count lookups (GetCacheStats fields 5-6 are reserved).
+  EXPECT_EQ(r.out.find("hits"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("misses"), std::string::npos) << r.out;
   r = runClient({"--server", d.address(), "cache", "snapshot", "box", "--name", "s1"});
   ASSERT_EQ(r.rc, 0) << r.err;
   r = runClient({"--server", d.address(), "cache", "restore", "box", "s1"});
