@@ -128,7 +128,8 @@ v1::SceneInfo Remote::uploadScene(const std::string& scene_path, const std::stri
     v1::ListScenesResponse list;
     check(scenes().ListScenes(context().get(), {}, &list), "list scenes");
     for (const auto& s : list.scenes())
-      if (s.scene_id() == scene_id && s.digest() == digest) {
+      // (with keyframes added over gRPC the held scene is not the file: the daemon judges the upload)
+      if (s.scene_id() == scene_id && s.digest() == digest && s.keyframes_size() == 0) {
         v1::SceneInfo info = s;
         info.set_already_held(true);
         return info;

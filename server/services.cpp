@@ -140,6 +140,28 @@ class UploadReceiver {
   std::string current_;
 };
 
+// A held scene that keyframes were added to (AddKeyframe) is no longer what its file says. An upload
+// or load of that file under the same id must neither pass for it (same digest: a study naming the
+// file would render the added smoke) nor replace it (another digest: the added keyframes, which the
+// journal holds, would be dropped). FAILED_PRECONDITION, saying what to do instead.
+void refuseIfKeyframesWereAdded(const HeldScene& h, const std::string& scene_file, bool same_files) {
+  size_t added = 0;
+  {
+    std::shared_lock<std::shared_mutex> lock(h.keyframe_mutex);
+    added = h.keyframes.size();
+  }
+  if (added == 0) return;
+  const std::string n = std::to_string(added) + " keyframe" + (added == 1 ? "" : "s");
+  if (same_files)
+    throw PreconditionError("scene '" + h.id + "' is held with " + n + " added by `keyframe add`, which " +
+                            scene_file + " does not list: to render the held smoke name the held scene in the "
+                            "study (\"scene\": {\"id\": \"" + h.id + "\"}); to render the file as it is, give it "
+                            "another id (--scene-id / --id)");
+  throw PreconditionError("scene '" + h.id + "' is held with " + n + " added by `keyframe add`; loading " +
+                          scene_file + " under the same id would drop them: give it another id (--scene-id / --id), "
+                          "or `scene unload " + h.id + "` first");
+}
+
 void fillSceneInfo(const HeldScene& h, v1::SceneInfo* out) {
   out->set_scene_id(h.id);
   out->set_name(h.name);
@@ -266,6 +288,7 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
                        std::to_string(L.max_scene_files) + " (max_scene_files)");
     if (!begin.digest().empty()) {  // the client asks: do you hold exactly this?
       if (auto held = d_.scenes.get(begin.scene_id()); held && held->digest == begin.digest()) {
+        refuseIfKeyframesWereAdded(*held, begin.scene_file(), true);
         fillSceneInfo(*held, resp);
         resp->set_already_held(true);
         return grpc::Status::OK;
@@ -296,6 +319,7 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     // on the final directory (remove + rename). Receiving above stays parallel.
     static std::mutex commit_mutex;
     std::lock_guard<std::mutex> commit_lock(commit_mutex);
+    if (auto held = d_.scenes.get(begin.scene_id())) refuseIfKeyframesWereAdded(*held, begin.scene_file(), held->digest == digest);
     if (auto held = d_.scenes.get(begin.scene_id()); held && held->digest == digest) {
       fillSceneInfo(*held, resp);
       resp->set_already_held(true);
@@ -351,6 +375,7 @@ grpc::Status SceneServiceImpl::LoadScenePath(grpc::ServerContext* ctx, const v1:
       dig.emplace_back(f.rel_path, f.sha256);
     }
     if (bytes > d_.config.limits.max_scene_bytes) throw LimitError("scene larger than max_scene_bytes");
+    if (auto held = d_.scenes.get(id)) refuseIfKeyframesWereAdded(*held, req->path(), held->digest == sceneDigest(dig));
     auto h = d_.scenes.install(id, fs::path(path).parent_path().string(), fs::path(path).filename().string(),
                                "path:" + req->path(), sceneDigest(dig), bytes);
     fillSceneInfo(*h, resp);

@@ -177,3 +177,37 @@ TEST(DaemonKeyframeIdentity, ErrorsNameTheUsersFileAndTheValidTimeRange) {
   EXPECT_NE(r.out.find("2 keyframes (0 added)"), std::string::npos) << r.out;
   EXPECT_EQ(d.terminate(), 0);
 }
+
+// A held scene that keyframes were added to is no longer what its file says: a study naming the
+// file under that id is refused (it would render the added smoke), and so is loading the file or a
+// changed copy under that id (it would drop the added keyframes); the held scene keeps them.
+TEST(DaemonKeyframeIdentity, TheFileOfASceneWithAddedKeyframesNeitherPassesForItNorReplacesIt) {
+  TempDir t("kffile");
+  Daemon d(t.path / "data");
+  startHoldingCorridor(t, d);
+  ProcResult r = runClient({"--server", d.address(), "keyframe", "add", "corr", vdb(2), "--time", "90"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  const fs::path scene = t.path / "scene" / "scene.json";
+  const fs::path by_file = t.path / "byfile" / "study.json";
+  fs::create_directories(by_file.parent_path());
+  std::ofstream(by_file) << R"({"format": "smokevis-study/1", "name": "byfile", "scene": ")" << scene.string()
+                         << R"(", "times": [90], "resolution": [8, 6], "spp": 1, "method": "pt"})";
+  r = runClient({"--server", d.address(), "study", "submit", by_file.string(), "--scene-id", "corr"});
+  EXPECT_NE(r.rc, 0) << r.out;
+  EXPECT_NE(r.err.find("1 keyframe added by `keyframe add`"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("another id"), std::string::npos) << r.err;
+  r = runClient({"--server", d.address(), "scene", "load", scene.string(), "--id", "corr"});
+  EXPECT_NE(r.rc, 0) << r.out;
+  std::ofstream(scene, std::ios::app) << "\n";  // a changed file: it would replace the held scene
+  r = runClient({"--server", d.address(), "scene", "load", scene.string(), "--id", "corr"});
+  EXPECT_NE(r.rc, 0) << r.out;
+  EXPECT_NE(r.err.find("would drop them"), std::string::npos) << r.err;
+  r = runClient({"--server", d.address(), "scene", "list"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_NE(r.out.find("(1 added)"), std::string::npos) << r.out;
+  // Under another id the file is uploaded as it is.
+  r = runClient({"--server", d.address(), "study", "submit", by_file.string(), "--scene-id", "corr-file", "--wait",
+                 "--out", (t.path / "out").string()});
+  EXPECT_EQ(r.rc, 0) << r.err << d.log();
+  EXPECT_EQ(d.terminate(), 0);
+}
