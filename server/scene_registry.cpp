@@ -89,7 +89,19 @@ bool SceneRegistry::unload(const std::string& id) {
     scenes_.erase(it);
   }
   journal_.deleteScene(id);
-  spdlog::get("scenes")->info("scene '{}' unloaded", id);
+  // The daemon's own copies (uploaded files, added keyframes) go with it; a scene loaded from the
+  // scene root keeps its files there. Jobs still running hold the loaded scene in memory.
+  std::error_code ec;
+  const fs::path own = fs::weakly_canonical(fs::path(config_.data_dir) / "scenes" / id, ec);
+  const fs::path root = config_.scene_root.empty() ? fs::path() : fs::weakly_canonical(config_.scene_root, ec);
+  const std::string r = root.string(), o = own.string();
+  if (ec || (!r.empty() && (r == o || r.rfind(o + "/", 0) == 0))) {  // never a scene root inside it
+    spdlog::get("scenes")->info("scene '{}' unloaded", id);
+    return true;
+  }
+  const uintmax_t removed = fs::remove_all(own, ec);
+  if (ec) spdlog::get("scenes")->warn("scene '{}' unloaded, but {} could not be removed: {}", id, own.string(), ec.message());
+  else spdlog::get("scenes")->info("scene '{}' unloaded ({} files removed from {})", id, removed, own.string());
   return true;
 }
 

@@ -340,6 +340,15 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     fs::remove_all(final_dir, ec);
     fs::create_directories(final_dir.parent_path());
     fs::rename(staging.dir, final_dir);
+    // A refused install leaves no empty DATA/scenes/<id>/ behind (declared first: runs after
+    // `committed` removed the upload's own directory).
+    struct RemoveIfEmpty {
+      fs::path dir;
+      ~RemoveIfEmpty() {
+        std::error_code e;
+        if (fs::is_empty(dir, e) && !e) fs::remove(dir, e);
+      }
+    } id_dir{final_dir.parent_path()};
     DirGuard committed{final_dir.string()};
     staging.keep = true;  // moved
     auto old = d_.scenes.get(begin.scene_id());

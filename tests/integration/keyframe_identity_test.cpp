@@ -211,3 +211,32 @@ TEST(DaemonKeyframeIdentity, TheFileOfASceneWithAddedKeyframesNeitherPassesForIt
   EXPECT_EQ(r.rc, 0) << r.err << d.log();
   EXPECT_EQ(d.terminate(), 0);
 }
+
+// The daemon's copies of a scene go with it: `scene unload` removes DATA/scenes/<id>/ (uploaded
+// files and added keyframes), and a refused upload leaves no empty folder behind.
+TEST(DaemonKeyframeIdentity, UnloadRemovesTheDaemonsCopiesAndARefusedUploadLeavesNothing) {
+  TempDir t("kfunload");
+  Daemon d(t.path / "data");
+  startHoldingCorridor(t, d);
+  ProcResult r = runClient({"--server", d.address(), "keyframe", "add", "corr", vdb(2), "--time", "90"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  const fs::path own = d.dataDir() / "scenes" / "corr";
+  ASSERT_TRUE(fs::exists(own / "keyframes"));
+  r = runClient({"--server", d.address(), "scene", "unload", "corr"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  EXPECT_FALSE(fs::exists(own));
+  r = runClient({"--server", d.address(), "scene", "list"});
+  EXPECT_EQ(r.out.find("corr"), std::string::npos) << r.out;
+  // Loaded again: the file's own keyframes only.
+  r = runClient({"--server", d.address(), "scene", "load", (t.path / "scene" / "scene.json").string(), "--id", "corr"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  r = runClient({"--server", d.address(), "scene", "list"});
+  EXPECT_NE(r.out.find("(0 added)"), std::string::npos) << r.out;
+
+  fs::create_directories(t.path / "bad");
+  std::ofstream(t.path / "bad" / "scene.json") << R"({"format": "smokevis-scene/1", "colour": 1})";
+  r = runClient({"--server", d.address(), "scene", "load", (t.path / "bad" / "scene.json").string(), "--id", "bad"});
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_FALSE(fs::exists(d.dataDir() / "scenes" / "bad"));
+  EXPECT_EQ(d.terminate(), 0);
+}
