@@ -356,11 +356,18 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     try {
       h = d_.scenes.install(begin.scene_id(), final_dir.string(), begin.scene_file(), "upload", digest, rx.bytes());
     } catch (const InputError& e) {
-      // Report the uploaded file name, not the daemon's staging path.
-      std::string msg = e.what();
+      // Report the uploaded file name, not the daemon's copy of it: the same file, field and
+      // message with the daemon's folder taken out.
       const std::string prefix = final_dir.string() + "/";
-      for (size_t p; (p = msg.find(prefix)) != std::string::npos;) msg.erase(p, prefix.size());
-      throw InputError("", "", msg);
+      auto strip = [&](std::string t) {
+        for (size_t p; (p = t.find(prefix)) != std::string::npos;) t.erase(p, prefix.size());
+        return t;
+      };
+      std::string head = e.file().empty() ? std::string("<input>") : e.file();
+      if (!e.field().empty()) head += ": " + e.field();
+      head += ": ";
+      const std::string what = e.what();
+      throw InputError(strip(e.file()), e.field(), strip(what.rfind(head, 0) == 0 ? what.substr(head.size()) : what));
     }
     committed.keep = true;
     if (old && old->dir != h->dir && old->source == "upload") fs::remove_all(old->dir, ec);

@@ -237,6 +237,10 @@ TEST(DaemonKeyframeIdentity, UnloadRemovesTheDaemonsCopiesAndARefusedUploadLeave
   std::ofstream(t.path / "bad" / "scene.json") << R"({"format": "smokevis-scene/1", "colour": 1})";
   r = runClient({"--server", d.address(), "scene", "load", (t.path / "bad" / "scene.json").string(), "--id", "bad"});
   EXPECT_EQ(r.rc, 2) << r.out;
+  // The error names the uploaded file and the field, not the daemon's copy of it.
+  EXPECT_NE(r.err.find("scene.json: /colour: unknown top-level section"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("<input>"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find(d.dataDir().string()), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(d.dataDir() / "scenes" / "bad"));
   EXPECT_EQ(d.terminate(), 0);
 }
