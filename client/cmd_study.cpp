@@ -3,6 +3,7 @@
 // `study submit` subcommand (client/cmd_remote.cpp) sends it to a daemon instead.
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -16,6 +17,7 @@
 #include "core/scene_loader.h"
 #include "study/study.h"
 #include "study/study_runner.h"
+#include "study/visibility_rows.h"
 
 namespace smokevis::client {
 void runStudyRemote(const std::string& study_path, const std::string& out, const std::string& method);  // cmd_remote.cpp
@@ -41,18 +43,10 @@ void printVisibilitySummary(const nlohmann::json& v, const std::string& out) {
       // (absent in the stats of daemons from before it)
       const nlohmann::json until =
           v.value(nlohmann::json::json_pointer("/route_aset_seen_until_s/" + it.key() + "/" + metric), nlohmann::json());
-      char buf[200];
-      if (t.is_number() && until.is_number())
-        std::snprintf(buf, sizeof buf,
-                      "ASET %.2f s (first time a route point sees no sign; all saw one at %.2f s, so the loss lies "
-                      "between the two)",
-                      t.get<double>(), until.get<double>());
-      else if (t.is_number())
-        std::snprintf(buf, sizeof buf, "ASET %.2f s (a route point sees no sign at the first time already)",
-                      t.get<double>());
-      else
-        std::snprintf(buf, sizeof buf, "every route point sees a sign at every time");
-      std::cout << "  route " << it.key() << ", " << metric << ": " << buf << "\n";
+      auto number = [](const nlohmann::json& x) {
+        return x.is_number() ? std::optional<double>(x.get<double>()) : std::nullopt;
+      };
+      std::cout << "  route " << it.key() << ", " << metric << ": " << asetLine(number(t), number(until)) << "\n";
     }
 }
 

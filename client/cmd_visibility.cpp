@@ -76,17 +76,8 @@ void run(const Options& o) {
   } else {
     std::printf("obstructions NOT checked (no --scene)\n");
   }
-  for (const RouteAset& a : classicRouteAset(rows)) {
-    if (a.aset_s && a.seen_until_s)
-      std::printf("route %-16s ASET %.2f s (first time a point sees no sign; all saw one at %.2f s, so the loss lies "
-                  "between the two)\n",
-                  a.route.c_str(), *a.aset_s, *a.seen_until_s);
-    else if (a.aset_s)
-      std::printf("route %-16s ASET %.2f s (a point sees no sign at the first time already)\n", a.route.c_str(),
-                  *a.aset_s);
-    else
-      std::printf("route %-16s every point sees a sign at every time\n", a.route.c_str());
-  }
+  for (const RouteAset& a : classicRouteAset(rows))
+    std::printf("route %-16s %s\n", a.route.c_str(), asetLine(a.aset_s, a.seen_until_s).c_str());
 }
 
 const CommandRegistration reg(310, [](CLI::App& app) {

@@ -9,9 +9,10 @@ namespace smokevis {
 class InputError : public std::runtime_error {
  public:
   InputError(const std::string& file, const std::string& field, const std::string& message)
-      : std::runtime_error(format(file, field, message)), file_(file), field_(field) {}
+      : std::runtime_error(format(file, field, message)), file_(file), field_(field), message_(message) {}
   const std::string& file() const { return file_; }
   const std::string& field() const { return field_; }
+  const std::string& message() const { return message_; }  // what is wrong, without file and field
 
  private:
   static std::string format(const std::string& file, const std::string& field, const std::string& msg) {
@@ -19,7 +20,7 @@ class InputError : public std::runtime_error {
     if (!field.empty()) s += ": " + field;
     return s + ": " + msg;
   }
-  std::string file_, field_;
+  std::string file_, field_, message_;
 };
 
 }  // namespace smokevis

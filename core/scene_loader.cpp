@@ -31,8 +31,6 @@ namespace fs = std::filesystem;
 
 constexpr double kPiD = 3.14159265358979323846;
 
-std::string escapeKey(const std::string& k) { return escapeJsonPointerKey(k); }
-
 std::string typeName(const json& j) {
   switch (j.type()) {
     case json::value_t::null: return "null";
@@ -127,7 +125,7 @@ class Loader {
   void checkKeys(const json& j, const std::string& path, const std::vector<std::string>& allowed) const {
     for (auto it = j.begin(); it != j.end(); ++it)
       if (std::find(allowed.begin(), allowed.end(), it.key()) == allowed.end())
-        fail(path + "/" + escapeKey(it.key()), "unknown field; allowed here: " + joinKeys(allowed));
+        fail(path + "/" + escapeJsonPointerKey(it.key()), "unknown field; allowed here: " + joinKeys(allowed));
   }
   const json& required(const json& j, const std::string& path, const std::string& key, const std::string& what) const {
     auto it = j.find(key);
@@ -241,7 +239,7 @@ Scene Loader::run(const json& root) {
   for (const Section& s : kSections) keys.push_back(s.key);
   for (auto it = root.begin(); it != root.end(); ++it)
     if (std::find(keys.begin(), keys.end(), it.key()) == keys.end())
-      fail("/" + escapeKey(it.key()), "unknown top-level section; allowed: " + joinKeys(keys));
+      fail("/" + escapeJsonPointerKey(it.key()), "unknown top-level section; allowed: " + joinKeys(keys));
   scene_.file = file_;
   scene_.name = fs::path(file_).stem().string();
   for (const Section& s : kSections) {
@@ -373,7 +371,7 @@ Spectrum Loader::shape(const json& j, const std::string& path) const {
 void Loader::spectra(const json& j, const std::string& path) {
   expectObject(j, path, "an object {name: spectrum, ...}");
   for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string p = path + "/" + escapeKey(it.key());
+    const std::string p = path + "/" + escapeJsonPointerKey(it.key());
     if (it->is_string()) fail(p, "a named spectrum must be defined directly (csv, table, constant, rgb, blackbody, illuminant), not by another name");
     NamedSpectrum ns;
     ns.s = spectrum(*it, p, SpectrumUse::Any, &ns.from_rgb);
@@ -384,7 +382,7 @@ void Loader::spectra(const json& j, const std::string& path) {
 void Loader::materials(const json& j, const std::string& path) {
   expectObject(j, path, "an object {name: {\"reflectance\": spectrum}, ...}");
   for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string p = path + "/" + escapeKey(it.key());
+    const std::string p = path + "/" + escapeJsonPointerKey(it.key());
     expectObject(*it, p, "a material {\"reflectance\": spectrum}");
     checkKeys(*it, p, {"reflectance"});
     Material m;

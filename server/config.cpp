@@ -48,8 +48,11 @@ void loadConfigFile(const std::string& path, ServerConfig& c) {
   str(j, "tls_cert", c.tls_cert, "");
   str(j, "tls_key", c.tls_key, "");
   str(j, "log_level", c.log_level, "");
-  if (std::find(kLogLevels.begin(), kLogLevels.end(), c.log_level) == kLogLevels.end())
-    throw InputError(path, "/log_level", "expected one of trace, debug, info, warn, error, critical, off");
+  if (std::find(kLogLevels.begin(), kLogLevels.end(), c.log_level) == kLogLevels.end()) {
+    std::string levels;
+    for (const std::string& l : kLogLevels) levels += (levels.empty() ? "" : ", ") + l;
+    throw InputError(path, "/log_level", "expected one of " + levels);
+  }
   if (j.contains("listen"))
     if (const std::string err = listenAddressError(c.listen); !err.empty()) throw InputError(path, "/listen", err);
   if (j.contains("token_file")) {

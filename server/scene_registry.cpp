@@ -46,7 +46,7 @@ std::shared_ptr<HeldScene> SceneRegistry::install(const std::string& id, const s
   // Validated: now it may replace what is held.
   if (journal) journal_.upsertScene({id, source, dir, scene_file, digest, h->loaded_at, bytes});
   if (!journal) {  // restart: re-add the keyframes journaled for this scene
-    for (const KeyframeRow& k : journal_.keyframes(id)) addKeyframeToScene(*h, k, "", /*refuse_same_time=*/false);
+    for (const KeyframeRow& k : journal_.keyframes(id)) addKeyframeToScene(*h, k, "", /*refuse_different=*/false);
   }
   std::shared_ptr<HeldScene> old;
   {

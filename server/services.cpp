@@ -185,12 +185,14 @@ void fillSceneInfo(const HeldScene& h, v1::SceneInfo* out) {
   }
 }
 
-// `e` with the daemon's copy of a file (`copy`) replaced by the file as the user named it.
+// `e` with the daemon's copy of a file (`copy`: a path, or a folder prefix) replaced by the file as
+// the user named it (`shown`), in the file and in the message.
 InputError namingUserFile(const InputError& e, const std::string& copy, const std::string& shown) {
-  const std::string file = e.file().empty() ? std::string("<input>") : e.file();
-  std::string msg = std::string(e.what()).substr(file.size() + (e.field().empty() ? 0 : 2 + e.field().size()) + 2);
-  for (size_t p; (p = msg.find(copy)) != std::string::npos;) msg.replace(p, copy.size(), shown);
-  return InputError(e.file() == copy ? shown : e.file(), e.field(), msg);
+  auto named = [&](std::string t) {
+    for (size_t p; (p = t.find(copy)) != std::string::npos;) t.replace(p, copy.size(), shown);
+    return t;
+  };
+  return InputError(named(e.file()), e.field(), named(e.message()));
 }
 
 std::string stagingDir(const ServerConfig& c) {
@@ -319,11 +321,13 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     // on the final directory (remove + rename). Receiving above stays parallel.
     static std::mutex commit_mutex;
     std::lock_guard<std::mutex> commit_lock(commit_mutex);
-    if (auto held = d_.scenes.get(begin.scene_id())) refuseIfKeyframesWereAdded(*held, begin.scene_file(), held->digest == digest);
-    if (auto held = d_.scenes.get(begin.scene_id()); held && held->digest == digest) {
-      fillSceneInfo(*held, resp);
-      resp->set_already_held(true);
-      return grpc::Status::OK;
+    if (auto held = d_.scenes.get(begin.scene_id())) {
+      refuseIfKeyframesWereAdded(*held, begin.scene_file(), held->digest == digest);
+      if (held->digest == digest) {
+        fillSceneInfo(*held, resp);
+        resp->set_already_held(true);
+        return grpc::Status::OK;
+      }
     }
     {  // an uploaded scene may only read its own files
       std::ifstream in(fs::path(staging.dir) / begin.scene_file());
@@ -356,18 +360,8 @@ grpc::Status SceneServiceImpl::UploadScene(grpc::ServerContext* ctx, grpc::Serve
     try {
       h = d_.scenes.install(begin.scene_id(), final_dir.string(), begin.scene_file(), "upload", digest, rx.bytes());
     } catch (const InputError& e) {
-      // Report the uploaded file name, not the daemon's copy of it: the same file, field and
-      // message with the daemon's folder taken out.
-      const std::string prefix = final_dir.string() + "/";
-      auto strip = [&](std::string t) {
-        for (size_t p; (p = t.find(prefix)) != std::string::npos;) t.erase(p, prefix.size());
-        return t;
-      };
-      std::string head = e.file().empty() ? std::string("<input>") : e.file();
-      if (!e.field().empty()) head += ": " + e.field();
-      head += ": ";
-      const std::string what = e.what();
-      throw InputError(strip(e.file()), e.field(), strip(what.rfind(head, 0) == 0 ? what.substr(head.size()) : what));
+      // Report the uploaded file name, not the daemon's copy of it.
+      throw namingUserFile(e, final_dir.string() + "/", "");
     }
     committed.keep = true;
     if (old && old->dir != h->dir && old->source == "upload") fs::remove_all(old->dir, ec);
@@ -391,9 +385,10 @@ grpc::Status SceneServiceImpl::LoadScenePath(grpc::ServerContext* ctx, const v1:
       dig.emplace_back(f.rel_path, f.sha256);
     }
     if (bytes > d_.config.limits.max_scene_bytes) throw LimitError("scene larger than max_scene_bytes");
-    if (auto held = d_.scenes.get(id)) refuseIfKeyframesWereAdded(*held, req->path(), held->digest == sceneDigest(dig));
+    const std::string digest = sceneDigest(dig);
+    if (auto held = d_.scenes.get(id)) refuseIfKeyframesWereAdded(*held, req->path(), held->digest == digest);
     auto h = d_.scenes.install(id, fs::path(path).parent_path().string(), fs::path(path).filename().string(),
-                               "path:" + req->path(), sceneDigest(dig), bytes);
+                               "path:" + req->path(), digest, bytes);
     fillSceneInfo(*h, resp);
     return grpc::Status::OK;
   });

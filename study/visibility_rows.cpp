@@ -393,6 +393,20 @@ std::vector<PointAset> pointAsetFromSamples(size_t n, const std::function<bool(s
   return out;
 }
 
+std::string asetLine(const std::optional<double>& aset_s, const std::optional<double>& seen_until_s) {
+  char buf[200];
+  if (aset_s && seen_until_s)
+    std::snprintf(buf, sizeof buf,
+                  "ASET %.2f s (first time a route point sees no sign; all saw one at %.2f s, so the loss lies "
+                  "between the two)",
+                  *aset_s, *seen_until_s);
+  else if (aset_s)
+    std::snprintf(buf, sizeof buf, "ASET %.2f s (a route point sees no sign at the first time already)", *aset_s);
+  else
+    std::snprintf(buf, sizeof buf, "every route point sees a sign at every time");
+  return buf;
+}
+
 std::vector<RouteAset> routeAset(const std::vector<PointAset>& points) {
   std::vector<RouteAset> out;
   for (const PointAset& a : points) {

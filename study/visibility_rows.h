@@ -130,6 +130,9 @@ struct RouteAset {
   std::optional<double> aset_s, seen_until_s;
 };
 std::vector<RouteAset> routeAset(const std::vector<PointAset>& points);
+// The one-line answer the clients print for a route: "ASET 20.02 s (...; all saw one at 10.03 s, so
+// the loss lies between the two)", or that it is lost at the first time already, or never lost.
+std::string asetLine(const std::optional<double>& aset_s, const std::optional<double>& seen_until_s);
 // A time that may be absent, as JSON: the number or null.
 inline nlohmann::json optionalJson(const std::optional<double>& t) { return t ? nlohmann::json(*t) : nlohmann::json(); }
 

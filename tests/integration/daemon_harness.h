@@ -109,6 +109,17 @@ inline ProcResult runProgram(const std::string& prog, const std::vector<std::str
   return r;
 }
 
+// The job's status from the daemon (GetJob), expecting the call to succeed.
+inline smokevis::v1::JobStatus getJob(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
+  auto stub = smokevis::v1::JobService::NewStub(ch);
+  grpc::ClientContext ctx;
+  smokevis::v1::GetJobRequest req;
+  req.set_job_id(id);
+  smokevis::v1::JobStatus s;
+  EXPECT_TRUE(stub->GetJob(&ctx, req, &s).ok());
+  return s;
+}
+
 inline ProcResult runClient(const std::vector<std::string>& args, const std::map<std::string, std::string>& env = {}) {
   return runProgram("smokevis", args, env);
 }

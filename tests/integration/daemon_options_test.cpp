@@ -95,15 +95,7 @@ TEST(DaemonOptions, AJobWaitingForItsSceneAtShutdownIsCheckpointedAndResumed) {
     ASSERT_EQ(r.rc, 0) << r.err;
     ids.push_back(lastLine(r.out));
   }
-  auto jobs = v1::JobService::NewStub(d.channel());
-  auto state = [&](const std::string& id) {
-    grpc::ClientContext ctx;
-    v1::GetJobRequest req;
-    req.set_job_id(id);
-    v1::JobStatus s;
-    EXPECT_TRUE(jobs->GetJob(&ctx, req, &s).ok());
-    return s;
-  };
+  auto state = [&](const std::string& id) { return getJob(d.channel(), id); };
   for (int i = 0; i < 100000 && !(state(ids[0]).state() == v1::JOB_STATE_RUNNING &&
                                    state(ids[1]).state() == v1::JOB_STATE_RUNNING && state(ids[0]).frames_done() >= 1);
        ++i)

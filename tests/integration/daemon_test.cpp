@@ -16,16 +16,6 @@ namespace v1 = smokevis::v1;
 
 namespace {
 
-v1::JobStatus getJob(const std::shared_ptr<grpc::Channel>& ch, const std::string& id) {
-  auto stub = v1::JobService::NewStub(ch);
-  grpc::ClientContext ctx;
-  v1::GetJobRequest req;
-  req.set_job_id(id);
-  v1::JobStatus s;
-  EXPECT_TRUE(stub->GetJob(&ctx, req, &s).ok());
-  return s;
-}
-
 // Polls (no clock) until pred(status) holds or the job is terminal; returns the last status.
 template <typename Pred>
 v1::JobStatus pollJob(const std::shared_ptr<grpc::Channel>& ch, const std::string& id, Pred pred) {

@@ -51,6 +51,12 @@ void startHoldingCorridor(const TempDir& t, Daemon& d) {
   ASSERT_EQ(r.rc, 0) << r.err;
 }
 
+// Adds the corridor's third keyframe file at t = 90 s to "corr" (`keyframe add`, the real client).
+void addKeyframeAt90(const Daemon& d) {
+  const ProcResult r = runClient({"--server", d.address(), "keyframe", "add", "corr", vdb(2), "--time", "90"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+}
+
 }  // namespace
 
 TEST(DaemonKeyframeIdentity, ListScenesNeverSeesAHalfAddedKeyframe) {
@@ -185,8 +191,8 @@ TEST(DaemonKeyframeIdentity, TheFileOfASceneWithAddedKeyframesNeitherPassesForIt
   TempDir t("kffile");
   Daemon d(t.path / "data");
   startHoldingCorridor(t, d);
-  ProcResult r = runClient({"--server", d.address(), "keyframe", "add", "corr", vdb(2), "--time", "90"});
-  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  ASSERT_NO_FATAL_FAILURE(addKeyframeAt90(d));
+  ProcResult r;
   const fs::path scene = t.path / "scene" / "scene.json";
   const fs::path by_file = t.path / "byfile" / "study.json";
   fs::create_directories(by_file.parent_path());
@@ -218,8 +224,8 @@ TEST(DaemonKeyframeIdentity, UnloadRemovesTheDaemonsCopiesAndARefusedUploadLeave
   TempDir t("kfunload");
   Daemon d(t.path / "data");
   startHoldingCorridor(t, d);
-  ProcResult r = runClient({"--server", d.address(), "keyframe", "add", "corr", vdb(2), "--time", "90"});
-  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  ASSERT_NO_FATAL_FAILURE(addKeyframeAt90(d));
+  ProcResult r;
   const fs::path own = d.dataDir() / "scenes" / "corr";
   ASSERT_TRUE(fs::exists(own / "keyframes"));
   r = runClient({"--server", d.address(), "scene", "unload", "corr"});

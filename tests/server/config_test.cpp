@@ -30,7 +30,7 @@ std::string configError(const std::string& text) {
 
 TEST(Config, ListenAddressNeedsAPortInRange) {
   for (const char* ok : {"127.0.0.1:0", "127.0.0.1:50051", "127.0.0.1:65535", "[::1]:50051", "localhost:1",
-                         "unix:/tmp/smokevisd.sock"})
+                         "unix:smokevisd.sock"})
     EXPECT_EQ(listenAddressError(ok), "") << ok;
   for (const char* bad : {"127.0.0.1:99999", "127.0.0.1:65536", "127.0.0.1:-1", "127.0.0.1:", "127.0.0.1",
                           "127.0.0.1:80a", ":50051", "[::1]"}) {
