@@ -367,10 +367,30 @@ const CommandRegistration reg(310, [](CLI::App& app) {
 
 }  // namespace
 
+namespace {
+// The daemon names the study it is sent "submitted study", and the signs and routes the client
+// inlined into it "/visibility/signs_routes/..." of that study. Its refusal names the user's files
+// instead: the study file, or the signs-and-routes file at the field inside it.
+grpc::Status namingLocalFiles(const grpc::Status& s, const Study& study) {
+  const std::string sent = "submitted study: ", inlined = "/visibility/signs_routes";
+  std::string msg = s.error_message();
+  if (s.ok() || msg.compare(0, sent.size(), sent) != 0) return s;
+  const std::string& signs = study.visibility.signs_routes_file;
+  const bool signs_from_file = study.visibility.enabled && !signs.empty() &&
+                               signs.find(" " + inlined) == std::string::npos;  // study.cpp names inline ones so
+  if (signs_from_file && msg.compare(sent.size(), inlined.size() + 1, inlined + "/") == 0)
+    msg = signs + ": " + msg.substr(sent.size() + inlined.size());
+  else
+    msg = study.file + ": " + msg.substr(sent.size());
+  return grpc::Status(s.error_code(), msg, s.error_details());
+}
+}  // namespace
+
 // Validates the study locally, uploads its scene when the daemon does not hold it, submits.
 std::string submitStudy(Remote& r, const std::string& study_path, const std::string& scene_id_opt, int priority,
                         const std::string& method, bool print_progress) {
   Study study = loadStudy(study_path);
+  const Study as_read = study;
   if (!study.scene.path.empty()) {
     const std::string id = scene_id_opt.empty() ? defaultSceneId(study.scene.path) : scene_id_opt;
     const v1::SceneInfo info = r.uploadScene(study.scene.path, id);
@@ -386,7 +406,7 @@ std::string submitStudy(Remote& r, const std::string& study_path, const std::str
   req.set_method(method);
   req.set_client_name("smokevis");
   v1::SubmitStudyResponse resp;
-  check(r.jobs().SubmitStudy(r.context().get(), req, &resp), "submit " + study_path);
+  check(namingLocalFiles(r.jobs().SubmitStudy(r.context().get(), req, &resp), as_read), "submit " + study_path);
   if (print_progress)
     std::cerr << "submitted study " << study.name << " (" << resp.frames() << " frames) as job " << resp.job_id()
               << "\n";

@@ -55,7 +55,7 @@ bool sameGrid(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
 }  // namespace
 
 KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& k, const std::string& read_from,
-                                  bool refuse_different) {
+                                  bool refuse_different, const std::function<void()>& persist) {
   const std::string file = read_from.empty() ? k.file : read_from;
   // OpenVDB files start with the magic number 0x56444220 ("VDB ", little-endian; openvdb/io/io.h).
   {
@@ -85,11 +85,15 @@ KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& k, const 
       // The same smoke again (a retried or repeated upload): nothing changes.
       if (std::any_of(held.begin(), held.end(), sameRow)) return KeyframeAttach::AlreadyHeld;
       lock.unlock();
+      if (persist) persist();
       std::unique_lock<std::shared_mutex> write(scene.keyframe_mutex);
       held.push_back(std::move(row));  // one of the scene JSON's, now also listed as added
       return KeyframeAttach::Listed;
     }
   }
+  // Attaches are serialised by the work lock, so nothing changes the medium between the check above
+  // and here; persisting first keeps the journal ahead of what the daemon holds.
+  if (persist) persist();
   std::unique_lock<std::shared_mutex> lock(scene.keyframe_mutex);
   m.addKeyframe(std::move(kf));
   // A replayed row that replaces an earlier one (an old journal) replaces it in the list too.

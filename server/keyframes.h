@@ -3,6 +3,7 @@
 // Called with the scene's work lock held (no job renders while a medium changes); the medium's
 // keyframe list and HeldScene::keyframes change together under HeldScene::keyframe_mutex, so
 // ListScenes, which reads both without the work lock, never sees one without the other.
+#include <functional>
 #include <string>
 
 #include "server/journal.h"
@@ -31,8 +32,11 @@ enum class KeyframeAttach {
 // same smoke (then Listed or AlreadyHeld). Without it (journal replay at a restart, in insertion
 // order) the later keyframe replaces the earlier, as it did before the restart. Throws InputError
 // for a bad file; leaves the scene unchanged on any failure.
+// `persist` (AddKeyframe: move the file into place and journal the row) runs after the file is
+// validated and before the medium changes, and only for Added and Listed: if it throws, the scene
+// is unchanged, so the daemon never holds smoke that a restart would not bring back.
 KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& keyframe, const std::string& read_from = "",
-                                  bool refuse_different = true);
+                                  bool refuse_different = true, const std::function<void()>& persist = {});
 
 // Largest keyframe time accepted (s): keyframe times are single-precision floats in the media.
 inline constexpr double kMaxKeyframeTime = 1e9;

@@ -489,23 +489,28 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
       std::unique_lock<std::timed_mutex> lock(held->work_mutex, std::defer_lock);
       while (!lock.try_lock_for(std::chrono::milliseconds(200)))
         if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while waiting for the scene"};
+      // The file goes into place and its row into the journal before the medium changes: a failure
+      // there (disk full, journal error) leaves the held scene as it was, not ahead of the journal.
+      bool moved = false;
+      auto persist = [&] {
+        fs::rename(tmp, dest);
+        moved = true;
+        d_.journal.insertKeyframe(row);
+      };
       try {
-        attached = addKeyframeToScene(*held, row, tmp.string());
+        attached = addKeyframeToScene(*held, row, tmp.string(), /*refuse_different=*/true, persist);
       } catch (const InputError& e) {
         std::error_code ec;
         fs::remove(tmp, ec);
         throw namingUserFile(e, tmp.string(), shown);
       } catch (...) {
         std::error_code ec;
-        fs::remove(tmp, ec);
+        fs::remove(moved ? dest : tmp, ec);
         throw;
       }
       if (attached == KeyframeAttach::AlreadyHeld) {  // the same smoke again: the held file stays
         std::error_code ec;
         fs::remove(tmp, ec);
-      } else {
-        fs::rename(tmp, dest);
-        d_.journal.insertKeyframe(row);
       }
     }
     slog()->info("scene '{}': keyframe t={} s {} ({} bytes, medium '{}', grid '{}')", row.scene_id, row.time,

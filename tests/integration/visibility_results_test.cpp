@@ -60,13 +60,15 @@ TEST(DaemonVisibility, ASignNamingNoSceneObjectIsRefusedBeforeAnythingRenders) {
   EXPECT_FALSE(fs::exists(t.path / "local") && !fs::is_empty(t.path / "local")) << "frames were rendered first";
 
   // Daemon: refused at submit (INVALID_ARGUMENT, exit 2), no job. The client sends the signs and
-  // routes inlined in the study, so the field is named inside the submitted study.
+  // routes inlined in the study; the refusal still names the user's signs file and its field.
   Daemon d(t.path / "data");
   d.start();
   r = runClient({"--server", d.address(), "study", "submit", study.string()});
   EXPECT_EQ(r.rc, 2) << r.out << r.err;
-  EXPECT_NE(r.err.find("/visibility/signs_routes/signs/0/object: no object named 'exit_sing'"), std::string::npos)
+  EXPECT_NE(r.err.find((t.path / "s" / "signs_routes.json").string() + ": /signs/0/object: no object named 'exit_sing'"),
+            std::string::npos)
       << r.err;
+  EXPECT_EQ(r.err.find("submitted study"), std::string::npos) << r.err;
   EXPECT_EQ(r.err.find(d.dataDir().string()), std::string::npos) << "names the daemon's copy of the scene: " << r.err;
   r = runClient({"--server", d.address(), "job", "list"});
   EXPECT_EQ(r.out.find("j-"), std::string::npos) << r.out;
