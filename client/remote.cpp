@@ -10,6 +10,7 @@
 #include "client/progress_line.h"
 #include "core/digest.h"
 #include "core/error.h"
+#include "core/input_file.h"
 #include "study/scene_assets.h"
 
 namespace smokevis::client {
@@ -21,14 +22,6 @@ RemoteOptions& remoteOptions() {
 }
 
 namespace {
-
-std::string readAll(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot read the file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // A received path must stay inside the output directory.
 bool safeRelative(const std::string& p) {
@@ -93,7 +86,7 @@ Remote::Remote(const RemoteOptions& o) : opts_(o) {
   std::shared_ptr<grpc::ChannelCredentials> creds;
   if (o.tls || !o.tls_ca.empty()) {
     grpc::SslCredentialsOptions ssl;
-    if (!o.tls_ca.empty()) ssl.pem_root_certs = readAll(o.tls_ca);
+    if (!o.tls_ca.empty()) ssl.pem_root_certs = readInputFile(o.tls_ca, "the --tls-ca certificate");
     creds = grpc::SslCredentials(ssl);
   } else {
     creds = grpc::InsecureChannelCredentials();

@@ -3,7 +3,6 @@
 #include <cctype>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <sstream>
 
 #include "core/error.h"
@@ -77,6 +76,39 @@ bool fileExists(const std::string& f) {
   return std::filesystem::is_regular_file(f, ec);
 }
 
+// The digits of f ending at `end` after an '_' (at most 9 of them, so they fit an int): their
+// value, or -1. Hand-parsed, not std::regex: its recursion overflows the stack on long lines.
+int numberAfterUnderscore(const std::string& f, size_t end) {
+  size_t b = end;
+  while (b > 0 && std::isdigit(static_cast<unsigned char>(f[b - 1]))) --b;
+  if (b == end || end - b > 9 || b == 0 || f[b - 1] != '_') return -1;
+  return std::stoi(f.substr(b, end - b));
+}
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+// "<chid>_<mesh>.xyz": the mesh index (0-based), or -1.
+int xyzMesh(const std::string& f) {
+  if (!endsWith(f, ".xyz")) return -1;
+  const int n = numberAfterUnderscore(f, f.size() - 4);
+  return n > 0 ? n - 1 : -1;
+}
+
+// "<chid>_<mesh>_<s>p<cc>.q": the dump time s + cc / 100 (FDS's exact time in the name).
+bool plot3dFileTime(const std::string& f, double* t) {
+  if (!endsWith(f, ".q") || f.size() < 6) return false;
+  const size_t e = f.size() - 2;  // f[e-2..e-1] are the hundredths, f[e-3] is 'p'
+  if (!std::isdigit(static_cast<unsigned char>(f[e - 1])) || !std::isdigit(static_cast<unsigned char>(f[e - 2])) ||
+      f[e - 3] != 'p')
+    return false;
+  const int whole = numberAfterUnderscore(f, e - 3);
+  if (whole < 0) return false;
+  *t = whole + ((f[e - 2] - '0') * 10 + (f[e - 1] - '0')) / 100.0;
+  return true;
+}
+
 }  // namespace
 
 bool Smoke3dEntry::isSoot() const {
@@ -108,8 +140,6 @@ SmvCase readSmv(const std::string& file) {
   bool have_times = false;
   int nmeshes_declared = -1;
   std::vector<std::pair<int, std::string>> xyz;  // (mesh or -1, file)
-  const std::regex q_name(R"(_(\d+)p(\d\d)\.q$)");
-  const std::regex xyz_name(R"(_(\d+)\.xyz$)");
 
   for (size_t i = 0; i < L.size(); ++i) {
     const std::string& line = L[i];
@@ -140,11 +170,16 @@ SmvCase readSmv(const std::string& file) {
       MeshInfo m;
       m.id = tok.size() > 1 ? tok[1] : "MESH" + std::to_string(c.meshes.size() + 1);
       const auto v = L.numbers(i, 1, 3, key);
+      // Cell counts up to 1e5 per axis and 2^31 / 20 cells a mesh (what the PLOT3D reader
+      // accepts): the node lists below are filled from them, and int(1e10) is no count.
+      for (int a = 0; a < 3; ++a)
+        if (!(v[a] >= 1 && v[a] <= 1e5))
+          throw InputError(file, L.where(i + 1, key), "IBAR, JBAR, KBAR must be in [1, 100000], got " + std::to_string(v[a]));
       m.ibar = int(v[0]);
       m.jbar = int(v[1]);
       m.kbar = int(v[2]);
-      if (m.ibar < 1 || m.jbar < 1 || m.kbar < 1)
-        throw InputError(file, L.where(i + 1, key), "IBAR, JBAR, KBAR must be >= 1");
+      if (double(m.ibar + 1) * (m.jbar + 1) * (m.kbar + 1) > double(int64_t(1) << 31) / 20)
+        throw InputError(file, L.where(i + 1, key), "IBAR x JBAR x KBAR is too large for one mesh");
       m.offset = pending_offset;
       pending_offset = {};
       c.meshes.push_back(std::move(m));
@@ -175,8 +210,7 @@ SmvCase readSmv(const std::string& file) {
       }
     } else if (key == "XYZ") {
       const std::string f = trim(L.data(i, 1, key));
-      std::smatch mm;
-      const int mesh = std::regex_search(f, mm, xyz_name) ? std::stoi(mm[1]) - 1 : -1;
+      const int mesh = xyzMesh(f);
       xyz.emplace_back(mesh, resolve(c.dir, f));
     } else if (key == "PL3D") {
       if (tok.size() < 3) throw InputError(file, L.where(i, key), "expected 'PL3D time mesh'");
@@ -185,11 +219,8 @@ SmvCase readSmv(const std::string& file) {
       e.mesh = int(L.number(i, tok[2], key)) - 1;
       const std::string f = trim(L.data(i, 1, key));
       e.file = resolve(c.dir, f);
-      std::smatch mm;
       // FDS writes the .smv time as (I8,'.',I0): 10.03 s appears as "10.3". The file name is right.
-      if (std::regex_search(f, mm, q_name))
-        e.time = std::stoi(mm[1]) + std::stoi(mm[2]) / 100.0;
-      else
+      if (!plot3dFileTime(f, &e.time))
         e.time = L.number(i, tok[1], key);
       for (size_t n = 0; n < 5; ++n) {
         e.quantities[n].label = trim(L.data(i, 2 + 3 * n, key));

@@ -18,7 +18,7 @@ MajorantGrid MajorantGrid::forVoxelSize(const Bounds3& bounds, float voxel_size,
   const Vec3 d = bounds.diagonal();
   const float cell = voxel_size * float(super_voxel);
   int n[3];
-  for (int a = 0; a < 3; ++a) n[a] = std::clamp(int(std::ceil(d[a] / cell)), 1, 256);
+  for (int a = 0; a < 3; ++a) n[a] = int(std::clamp(std::ceil(d[a] / cell), 1.0f, 256.0f));  // clamp before int
   return MajorantGrid(bounds, n[0], n[1], n[2]);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -343,11 +344,18 @@ std::shared_ptr<const Medium::DenseVoxels> Medium::makeDense(const openvdb::Floa
   for (; it; ++it)
     if (*it != 0.0f) box.expand(it.getBoundingBox());
   if (box.empty()) return nullptr;
-  const openvdb::Coord dim = box.dim();
-  if (size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()) > kMaxDenseVoxels) return nullptr;
+  // The box's extent in 64 bits: two voxels 2^31 apart overflow CoordBBox::dim()'s int32.
+  int64_t dim[3];
+  for (int a = 0; a < 3; ++a) {
+    dim[a] = int64_t(box.max()[a]) - int64_t(box.min()[a]) + 1;
+    if (dim[a] <= 0 || dim[a] > int64_t(kMaxDenseVoxels)) return nullptr;
+  }
+  if (uint64_t(dim[0]) * uint64_t(dim[1]) > kMaxDenseVoxels ||
+      uint64_t(dim[0]) * uint64_t(dim[1]) * uint64_t(dim[2]) > kMaxDenseVoxels)
+    return nullptr;
   auto d = std::make_shared<Medium::DenseVoxels>();
-  for (int a = 0; a < 3; ++a) d->lo[a] = box.min()[a], d->n[a] = dim[a];
-  d->v.resize(size_t(dim.x()) * size_t(dim.y()) * size_t(dim.z()));
+  for (int a = 0; a < 3; ++a) d->lo[a] = box.min()[a], d->n[a] = int(dim[a]);
+  d->v.resize(size_t(dim[0]) * size_t(dim[1]) * size_t(dim[2]));
   openvdb::FloatGrid::ConstUnsafeAccessor acc(tree);
   size_t q = 0;
   for (int i = box.min().x(); i <= box.max().x(); ++i)
@@ -358,6 +366,24 @@ std::shared_ptr<const Medium::DenseVoxels> Medium::makeDense(const openvdb::Floa
 
 void Medium::addKeyframe(MediumKeyframe kf) {
   validateGrid(kf);
+  // sigma_t = value x scale (x the spectral shape, <= 1 at the reference wavelength's side it is
+  // normalised to) must stay where free-flight sampling advances: beyond ~1e4 1/m a step falls
+  // under a float's resolution of the distance and tracking stalls (and no smoke is that dense).
+  float vmax = 0;
+  for (auto it = kf.grid->tree().cbeginValueOn(); it; ++it) vmax = std::max(vmax, *it);
+  if (double(vmax) * double(scale_) * double(std::max(1.0f, shape_max_)) > kMaxExtinction) {
+    std::string file = kf.source, grid = kf.grid->getName();
+    if (const size_t s = kf.source.find('\x1f'); s != std::string::npos) {
+      file = kf.source.substr(0, s);
+      grid = kf.source.substr(s + 1);
+    }
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "extinction up to %.4g 1/m (value %.4g x %.4g); at most %.0f 1/m is accepted (an optical depth of "
+                  "10 per millimetre; dense smoke is below ~100 1/m)",
+                  double(vmax) * scale_ * std::max(1.0f, shape_max_), double(vmax), double(scale_), kMaxExtinction);
+    throw InputError(file, "grid '" + grid + "'", buf);
+  }
   auto it = std::lower_bound(keyframes_.begin(), keyframes_.end(), kf.time,
                              [](const MediumKeyframe& a, float t) { return a.time < t; });
   const size_t at = size_t(it - keyframes_.begin());
@@ -370,6 +396,18 @@ void Medium::addKeyframe(MediumKeyframe kf) {
     dense_.insert(dense_.begin() + std::ptrdiff_t(at), std::move(dense));
   }
   rebuildMajorant();
+}
+
+bool Medium::removeKeyframe(float time) {
+  auto it = std::find_if(keyframes_.begin(), keyframes_.end(), [&](const MediumKeyframe& k) { return k.time == time; });
+  if (it == keyframes_.end()) return false;
+  dense_.erase(dense_.begin() + (it - keyframes_.begin()));
+  keyframes_.erase(it);
+  if (keyframes_.empty())
+    majorant_.reset();
+  else
+    rebuildMajorant();
+  return true;
 }
 
 void Medium::updateScale() {

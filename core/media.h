@@ -120,8 +120,15 @@ class Medium {
   static void validateGrid(const MediumKeyframe& kf);
 
   // Adds (or replaces, same time) a keyframe and rebuilds the majorant grid. Not concurrent with
-  // lookups. Throws InputError for an invalid grid.
+  // lookups. Throws InputError for an invalid grid, or one whose extinction (value x scale)
+  // exceeds kMaxExtinction.
   void addKeyframe(MediumKeyframe kf);
+  // Removes the keyframe at exactly `time` (undoing an addKeyframe that added it); false if none.
+  bool removeKeyframe(float time);
+  // The largest extinction a grid may give (1/m): 10 per millimetre, far above any smoke (dense
+  // smoke is below ~100 1/m), and well below where a free-flight step falls under a float's
+  // resolution of the distance travelled (tracking would stall).
+  static constexpr double kMaxExtinction = 1e4;
 
   // Optional properties (call before rendering).
   void setMassExtinction(float m2_per_kg) { mass_extinction_ = m2_per_kg; updateScale(); }

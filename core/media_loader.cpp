@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
@@ -168,6 +169,8 @@ std::shared_ptr<Medium> loadMedium(const Ctx& c, const json& j, const std::strin
   if (src && src->is_number()) {
     const float v = float(c.nonNegative(*src, path + "/" + qkey));
     const float sigma = q == DensityQuantity::SootDensity ? v * mass_ext : v;
+    if (!(double(sigma) <= Medium::kMaxExtinction))
+      c.fail(path + "/" + qkey, "extinction beyond 1e4 1/m (an optical depth of 10 per millimetre)");
     if (j.contains("mesh")) {
       m = Medium::homogeneousMesh(name, objectTriangles(c, scene, c.string(j["mesh"], path + "/mesh"), path + "/mesh"), sigma);
     } else {
@@ -220,7 +223,13 @@ std::shared_ptr<Medium> loadMedium(const Ctx& c, const json& j, const std::strin
       c.checkKeys(e, ep, {"temperature"});
       const json& t = e["temperature"];
       if (t.is_number()) {
-        m->setEmissionTemperature(float(c.nonNegative(t, ep + "/temperature")));
+        const double kelvin = c.nonNegative(t, ep + "/temperature");
+        if (kelvin > 1e5) {
+          char got[32];
+          std::snprintf(got, sizeof got, "%g", kelvin);
+          c.fail(ep + "/temperature", std::string("emission temperature must be at most 1e5 K, got ") + got);
+        }
+        m->setEmissionTemperature(float(kelvin));
       } else {
         m->setEmissionTemperatureGrid(gridRef(c, t, ep + "/temperature", "temperature", 0.0f));
       }
@@ -228,6 +237,7 @@ std::shared_ptr<Medium> loadMedium(const Ctx& c, const json& j, const std::strin
       const Spectrum s = c.spectrum(e, ep);
       for (int b = 0; b < kSpectrumBands; ++b)
         if (!(s[b] >= 0)) c.fail(ep, "emission radiance must be >= 0");
+      if (!(photometric(s) <= 1e12)) c.fail(ep, "emission radiance beyond 1e12 cd/m2 (the sun's disc is 1.6e9)");
       m->setEmission(s);
     }
   }

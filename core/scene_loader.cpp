@@ -18,6 +18,7 @@
 #include "core/error.h"
 #include "core/json_parse.h"
 #include "core/ies.h"
+#include "core/input_file.h"
 #include "core/media_loader.h"
 
 // Scene JSON, "format": "smokevis-scene/1". The format is specified in docs/scene-format.md; this
@@ -30,6 +31,8 @@ using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr double kPiD = 3.14159265358979323846;
+constexpr double kMaxCoordinate = 1e7;     // m from the origin (study camera keys: the same)
+constexpr double kMaxLightAmount = 1e12;   // cd, cd/m2 or lx: far beyond any real source
 
 std::string typeName(const json& j) {
   switch (j.type()) {
@@ -171,10 +174,14 @@ class Loader {
     if (!(l > 0)) fail(path, "expected a non-zero direction vector");
     return d / l;
   }
+  // Positions within 1e7 m (10 000 km) of the origin, as study camera keys (study/study.cpp):
+  // beyond that a float no longer resolves centimetres, and Embree's ray setup fails (aborts).
   Vec3 toMetres(const Vec3d& p, const std::string& path) const {
-    const Vec3 r(p * unit_);
-    if (!isFinite(r)) fail(path, "position is too large for single precision");
-    return r;
+    const Vec3d m = p * unit_;
+    for (int a = 0; a < 3; ++a)
+      if (!(std::fabs(m[a]) <= kMaxCoordinate))
+        fail(path + "/" + std::to_string(a), "coordinate beyond 1e7 m (got " + fmt(m[a]) + " m)");
+    return Vec3(m);
   }
   std::string resolve(const std::string& rel, const std::string& path) const {
     fs::path p(rel);
@@ -569,7 +576,9 @@ void Loader::objects(const json& j, const std::string& path) {
     for (size_t i = 0; i < pts.size(); ++i) {
       worldd[i] = xf.apply(pts[i]) * unit_;
       world[i] = Vec3(worldd[i]);
-      if (!isFinite(world[i])) fail(p, "vertex " + std::to_string(i) + " is too large for single precision after the transform");
+      for (int a = 0; a < 3; ++a)
+        if (!(std::fabs(worldd[i][a]) <= kMaxCoordinate))
+          fail(p, "vertex " + std::to_string(i) + " is beyond 1e7 m of the origin after the transform (" + fmt(worldd[i][a]) + " m)");
     }
     std::vector<Triangle> keep;
     std::vector<uint32_t> keep_mats;
@@ -653,6 +662,8 @@ void Loader::emission(const json& j, const std::string& path, uint32_t tri_begin
     if (l.spectrum.isBlack()) fail(sp, "emission spectrum is zero everywhere");
   }
   if (!l.spectrum.isFinite()) fail(path, "emitted radiance is not finite (check the values and the object's area)");
+  if (!(photometric(l.spectrum) <= kMaxLightAmount))
+    fail(path, "luminance " + fmt(photometric(l.spectrum)) + " cd/m2 is beyond 1e12 (the sun's disc is 1.6e9)");
   scene_.lights.push_back(l);
 }
 
@@ -754,6 +765,11 @@ void Loader::lights(const json& j, const std::string& path) {
     } else {
       fail(p + "/type", "unknown light type '" + type + "'; expected \"point\", \"spot\", \"sun\" or \"directional\" (area lights are objects with \"emission\")");
     }
+    // Amounts beyond any real source overflow single precision in the light's terms (black images).
+    if (!(l.intensity_cd <= kMaxLightAmount))
+      fail(p, "intensity " + fmt(l.intensity_cd) + " cd is beyond 1e12 (a lighthouse is ~1e7 cd)");
+    if (l.kind == LightKind::Directional && !(photometric(l.spectrum) <= kMaxLightAmount))
+      fail(p + "/illuminance", "illuminance beyond 1e12 lx (sunlight is ~1e5 lx)");
     scene_.lights.push_back(l);
   }
 }
@@ -805,12 +821,9 @@ Scene loadSceneFromString(const std::string& text, const std::string& base_dir, 
 }
 
 Scene loadScene(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open scene file");
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = readInputFile(path, "the scene file");
   const fs::path parent = fs::path(path).parent_path();
-  return loadSceneFromString(ss.str(), parent.empty() ? "." : parent.string(), path);
+  return loadSceneFromString(text, parent.empty() ? "." : parent.string(), path);
 }
 
 }  // namespace smokevis

@@ -42,6 +42,20 @@ JobManager::~JobManager() {
 }
 
 void JobManager::start() {
+  // A job still RUNNING in the journal was cut off by a crash (a shutdown checkpoints it as
+  // QUEUED). One started kMaxAttemptsAfterCrash times and cut off again may be what crashes the
+  // daemon: it fails instead of taking the daemon down at every restart.
+  int failed_after_crashes = 0;
+  for (const JobRow& row : journal_.jobs())
+    if (row.state == JobState::Running && row.attempts >= kMaxAttemptsAfterCrash) {
+      journal_.finishJob(row.id, JobState::Failed,
+                         "the daemon stopped without a shutdown (a crash or kill -9) while running this job, which "
+                         "had been started " + std::to_string(row.attempts) +
+                             " times: not started again, since it may be what stops the daemon (its log says more)",
+                         nowIso(), "");
+      ++failed_after_crashes;
+      jlog()->error("job {}: cut off by a crash after {} starts; failed, not started again", row.id, row.attempts);
+    }
   const int crashed = journal_.requeueRunning();  // running when the daemon died: no checkpoint
   size_t queued = 0, finished = 0, resumed = 0;
   for (JobRow& row : journal_.jobs()) {
@@ -62,8 +76,8 @@ void JobManager::start() {
     jobs_[row.id] = job;
   }
   jlog()->info("journal: {} job(s) to run ({} interrupted by a shutdown or crash resume, {} of them cut off by a "
-               "crash), {} finished",
-               queued, resumed, crashed, finished);
+               "crash), {} finished ({} failed now after repeated crashes)",
+               queued, resumed, crashed, finished, failed_after_crashes);
   for (int i = 0; i < config_.max_concurrent_jobs; ++i) workers_.emplace_back([this] { workerLoop(); });
 }
 

@@ -29,6 +29,10 @@ struct JobView {
   std::string dir;  // DATA/jobs/<id>
 };
 
+// A job found running at start (cut off by a crash) that has been started this many times fails
+// instead of being resumed: a job that crashes the daemon must not do so at every restart.
+inline constexpr int kMaxAttemptsAfterCrash = 3;
+
 class JobManager {
  public:
   JobManager(Journal& journal, SceneRegistry& scenes, const ServerConfig& config);

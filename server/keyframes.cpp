@@ -54,17 +54,19 @@ bool sameGrid(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b) {
 }
 }  // namespace
 
+void requireVdbMagic(const std::string& file) {
+  // OpenVDB files start with the magic number 0x56444220 ("VDB ", little-endian; openvdb/io/io.h).
+  std::ifstream in(file, std::ios::binary);
+  unsigned char magic[8] = {0};
+  in.read(reinterpret_cast<char*>(magic), 8);
+  if (in.gcount() != 8 || !(magic[0] == 0x20 && magic[1] == 0x42 && magic[2] == 0x44 && magic[3] == 0x56))
+    throw InputError(file, "file", "not an OpenVDB file (bad magic number)");
+}
+
 KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& k, const std::string& read_from,
                                   bool refuse_different, const std::function<void()>& persist) {
   const std::string file = read_from.empty() ? k.file : read_from;
-  // OpenVDB files start with the magic number 0x56444220 ("VDB ", little-endian; openvdb/io/io.h).
-  {
-    std::ifstream in(file, std::ios::binary);
-    unsigned char magic[8] = {0};
-    in.read(reinterpret_cast<char*>(magic), 8);
-    if (in.gcount() != 8 || !(magic[0] == 0x20 && magic[1] == 0x42 && magic[2] == 0x44 && magic[3] == 0x56))
-      throw InputError(file, "file", "not an OpenVDB file (bad magic number)");
-  }
+  requireVdbMagic(file);
   Medium& m = keyframeMedium(scene, k.medium);
   // Reads and validates the grid completely (finite, >= 0, background 0) before the medium changes.
   MediumKeyframe kf = Medium::readKeyframe(file, k.grid.empty() ? "extinction" : k.grid, float(k.time));
@@ -85,20 +87,38 @@ KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& k, const 
       // The same smoke again (a retried or repeated upload): nothing changes.
       if (std::any_of(held.begin(), held.end(), sameRow)) return KeyframeAttach::AlreadyHeld;
       lock.unlock();
-      if (persist) persist();
       std::unique_lock<std::shared_mutex> write(scene.keyframe_mutex);
       held.push_back(std::move(row));  // one of the scene JSON's, now also listed as added
+      if (persist) {
+        try {
+          persist();
+        } catch (...) {
+          held.pop_back();
+          throw;
+        }
+      }
       return KeyframeAttach::Listed;
     }
   }
-  // Attaches are serialised by the work lock, so nothing changes the medium between the check above
-  // and here; persisting first keeps the journal ahead of what the daemon holds.
-  if (persist) persist();
   std::unique_lock<std::shared_mutex> lock(scene.keyframe_mutex);
-  m.addKeyframe(std::move(kf));
+  const float time = kf.time;
+  m.addKeyframe(std::move(kf));  // may still refuse the grid (InputError): nothing changed then
   // A replayed row that replaces an earlier one (an old journal) replaces it in the list too.
   held.erase(std::remove_if(held.begin(), held.end(), sameRow), held.end());
   held.push_back(std::move(row));
+  // Persisted only once the medium holds it: a grid that breaks the medium (refused, or worse)
+  // never reaches the journal, where every restart would replay it. If persisting fails, the
+  // keyframe comes out again (with refuse_different the time was new, so removing it restores
+  // the medium), and the daemon holds nothing the journal does not.
+  if (persist) {
+    try {
+      persist();
+    } catch (...) {
+      held.pop_back();
+      m.removeKeyframe(time);
+      throw;
+    }
+  }
   // The caches see the new keyframe through the scene's media at the next job; a CacheState hook
   // for incremental lifetime extension (issue 8) plugs in here.
   return KeyframeAttach::Added;

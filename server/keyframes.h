@@ -19,6 +19,9 @@ namespace smokevis::server {
 // homogeneous one) or NotFoundError (no such name, listing the names).
 Medium& keyframeMedium(HeldScene& scene, const std::string& name);
 
+// InputError(file, "file", "not an OpenVDB file ...") unless `file` starts with VDB's magic number.
+void requireVdbMagic(const std::string& file);
+
 enum class KeyframeAttach {
   Added,        // the medium has a new keyframe
   Listed,       // the same smoke as one of the scene JSON's keyframes: medium unchanged, now listed as added
@@ -32,9 +35,10 @@ enum class KeyframeAttach {
 // same smoke (then Listed or AlreadyHeld). Without it (journal replay at a restart, in insertion
 // order) the later keyframe replaces the earlier, as it did before the restart. Throws InputError
 // for a bad file; leaves the scene unchanged on any failure.
-// `persist` (AddKeyframe: move the file into place and journal the row) runs after the file is
-// validated and before the medium changes, and only for Added and Listed: if it throws, the scene
-// is unchanged, so the daemon never holds smoke that a restart would not bring back.
+// `persist` (AddKeyframe: move the file into place and journal the row) runs, for Added and
+// Listed only, once the medium holds the keyframe (so a grid the medium refuses is never
+// journaled, to be replayed at every restart); if it throws, the keyframe is taken out again and
+// the scene is as it was, so the daemon never holds smoke that a restart would not bring back.
 KeyframeAttach addKeyframeToScene(HeldScene& scene, const KeyframeRow& keyframe, const std::string& read_from = "",
                                   bool refuse_different = true, const std::function<void()>& persist = {});
 

@@ -26,7 +26,9 @@
 #include <spdlog/spdlog.h>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "server/config.h"
+#include "server/input_check.h"
 #include "server/job_manager.h"
 #include "server/journal.h"
 #include "server/scene_registry.h"
@@ -40,11 +42,7 @@ using namespace smokevis::server;
 namespace {
 
 std::string readFile(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw smokevis::InputError(path, what, "cannot read the file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return smokevis::readInputFile(path, std::string("the ") + what + " file");
 }
 
 std::string trim(std::string s) {
@@ -228,6 +226,9 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The child that reads an untrusted file first (server/input_check.h).
+  if (argc >= 2 && std::strcmp(argv[1], "--check-input") == 0) return smokevis::server::runInputCheck(argc, argv);
+  smokevis::server::setInputCheckExecutable("/proc/self/exe");
   try {
     return run(argc, argv);
   } catch (const smokevis::InputError& e) {

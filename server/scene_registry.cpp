@@ -1,5 +1,7 @@
 #include "server/scene_registry.h"
 
+#include "server/input_check.h"
+
 #include <chrono>
 #include <filesystem>
 
@@ -34,6 +36,7 @@ std::shared_ptr<HeldScene> SceneRegistry::install(const std::string& id, const s
   h->bytes = bytes;
   h->loaded_at = nowIso();
   const auto t0 = std::chrono::steady_clock::now();
+  checkSceneInChild((fs::path(dir) / scene_file).string());  // a file that crashes its reader takes a child down
   h->scene = std::make_unique<Scene>(loadScene((fs::path(dir) / scene_file).string()));
   const uint64_t tris = h->scene->mesh.triangles.size();
   if (tris > config_.limits.max_triangles)

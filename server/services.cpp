@@ -14,6 +14,7 @@
 #include "core/digest.h"
 #include "core/error.h"
 #include "core/media.h"
+#include "server/input_check.h"
 #include "server/keyframes.h"
 #include "server/util.h"
 #include "study/scene_assets.h"
@@ -60,6 +61,11 @@ class UploadReceiver {
     closeCurrent();
     if (!isSafeRelativePath(h.path()))
       throw InputError(h.path(), "FileHeader.path", "must be a relative path without '..' (and not absolute)");
+    // File systems refuse names over 255 bytes ("File name too long"): say so as the client's error.
+    if (h.path().size() > 1024) throw InputError("", "FileHeader.path", "longer than 1024 bytes");
+    for (const fs::path& part : fs::path(h.path()))
+      if (part.native().size() > 255)
+        throw InputError(h.path().substr(0, 80) + "...", "FileHeader.path", "a file or folder name longer than 255 bytes");
     if (files_.count(h.path())) throw InputError(h.path(), "FileHeader.path", "sent twice in one upload");
     if (files_.size() >= max_files_)
       throw LimitError(std::string(what_) + ": more than " + std::to_string(max_files_) + " files");
@@ -498,6 +504,8 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
         d_.journal.insertKeyframe(row);
       };
       try {
+        requireVdbMagic(tmp.string());
+        checkVdbInChild(tmp.string(), row.grid);  // a file that crashes OpenVDB's reader takes a child down
         attached = addKeyframeToScene(*held, row, tmp.string(), /*refuse_different=*/true, persist);
       } catch (const InputError& e) {
         std::error_code ec;

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_file.h"
 
 namespace smokevis {
 
@@ -61,6 +62,10 @@ std::string renderedLossReason(const VisibilityRow& r) {
 }
 
 std::string readBinary(const std::string& path, bool* ok) {
+  // Only regular files (a frame path in a rows file naming /dev/zero would never end).
+  std::error_code ec;
+  *ok = std::filesystem::is_regular_file(path, ec);
+  if (!*ok) return {};
   std::ifstream in(path, std::ios::binary);
   *ok = bool(in);
   if (!in) return {};
@@ -599,10 +604,9 @@ ReportInput reportInputFromFolder(const std::string& dir) {
   } else if (fs::exists(d / "rows.csv")) {
     in.rows = readRowsCsv((d / "rows.csv").string());
     if (fs::exists(d / "study.json")) {
-      std::ifstream s(d / "study.json");
       try {
-        in.study = nlohmann::json::parse(s);
-      } catch (const nlohmann::json::parse_error& e) {
+        in.study = nlohmann::json::parse(readInputFile((d / "study.json").string(), "the study file"));
+      } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
         throw InputError((d / "study.json").string(), "", std::string("malformed JSON: ") + e.what());
       }
     }

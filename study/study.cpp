@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "core/json_parse.h"
 #include "study/visibility_classic.h"
 
@@ -183,13 +184,7 @@ CacheParams parseAccuracy(const Validator& V, const json& a) {
   return p;
 }
 
-std::string readText(const std::string& path, const char* what = "the study file") {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", std::string("cannot open ") + what);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string readText(const std::string& path, const char* what = "the study file") { return readInputFile(path, what); }
 
 StudyVisibility parseVisibility(const Validator& V, const json& v, const std::string& base_dir,
                                 const StudyLimits& limits) {

@@ -9,6 +9,7 @@
 #include <tbb/parallel_for.h>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "core/json_parse.h"
 
 namespace smokevis {
@@ -205,8 +206,10 @@ Vec3 vec3(const json& j, const std::string& file, const std::string& path) {
   Vec3 v;
   for (int i = 0; i < 3; ++i) {
     if (!j[size_t(i)].is_number()) throw InputError(file, path + "/" + std::to_string(i), "expected a number");
-    v[i] = j[size_t(i)].get<float>();
-    if (!std::isfinite(v[i])) throw InputError(file, path + "/" + std::to_string(i), "expected a finite number");
+    const double x = j[size_t(i)].get<double>();
+    if (!(std::fabs(x) <= 1e7))  // as scene coordinates (core/scene_loader.cpp)
+      throw InputError(file, path + "/" + std::to_string(i), "expected a finite coordinate within 1e7 m of the origin");
+    v[i] = float(x);
   }
   return v;
 }
@@ -293,17 +296,26 @@ SignsRoutes parseSignsRoutes(const json& j, const std::string& file) {
       throw InputError(file, p + "/points", "expected a non-empty array of [x, y, z] observer positions");
     for (size_t k = 0; k < r["points"].size(); ++k)
       route.polyline.push_back(vec3(r["points"][k], file, p + "/points/" + std::to_string(k)) + up * eye);
+    if (route.spacing > 0) {
+      double len = 0;
+      for (size_t k = 1; k < route.polyline.size(); ++k) len += double(length(route.polyline[k] - route.polyline[k - 1]));
+      if (len / double(route.spacing) > double(kMaxRoutePoints)) {
+        char msg[200];
+        std::snprintf(msg, sizeof msg, "spacing %g m puts %.3g observer points on this %.4g m route; at most %d are accepted",
+                      double(route.spacing), len / double(route.spacing), len, kMaxRoutePoints);
+        throw InputError(file, p + "/spacing", msg);
+      }
+    }
     sr.routes.push_back(route);
   }
   return sr;
 }
 
 SignsRoutes loadSignsRoutes(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "", "cannot open the signs/routes file");
+  const std::string text = readInputFile(path, "the signs/routes file");
   json j;
   try {
-    j = parseJsonRejectingDuplicates(in, path);
+    j = parseJsonRejectingDuplicates(text, path);
   } catch (const json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(path, "", std::string("malformed JSON: ") + e.what());
   }

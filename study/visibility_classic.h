@@ -16,6 +16,7 @@
 // ASET of a route point: the first evaluated time at which it sees none of the signs (FDSVisMap's
 // ASET map); route ASET: the earliest ASET over its points (the first time some point of the route
 // has lost sight of every sign).
+#include <algorithm>
 #include <functional>
 #include <optional>
 #include <string>
@@ -47,6 +48,8 @@ struct Sign {
   bool facing(const Vec3& eye) const;
 };
 
+inline constexpr int kMaxRoutePoints = 100000;  // observer points a route's spacing may give
+
 struct Route {
   std::string id;
   std::vector<Vec3> polyline;  // observer eye positions (at eye height), world metres
@@ -77,12 +80,14 @@ inline LineOfSightFn lineOfSight(const RayTracer& tracer) {
   };
 }
 
-// K̄ along a → b (midpoint rule, n = ceil(|b − a| / step) steps); K(a) if a == b.
+// K̄ along a → b (midpoint rule, n = ceil(|b − a| / step) steps, at most kMaxSightSamples); K(a)
+// if a == b.
+inline constexpr int kMaxSightSamples = 1000000;  // 50 km at the default 0.05 m step
 template <typename F>
 double pathAveragedExtinction(const F& K, const Vec3& a, const Vec3& b, float step) {
   const double L = double(length(b - a));
   if (!(L > 0)) return double(K(a));
-  const int n = std::max(1, int(std::ceil(L / double(step))));
+  const int n = int(std::clamp(std::ceil(L / double(step)), 1.0, double(kMaxSightSamples)));
   double sum = 0;
   for (int i = 0; i < n; ++i) sum += double(K(a + (b - a) * float((i + 0.5) / n)));
   return sum / n;

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "core/error.h"
+#include "core/input_file.h"
 #include "study/visibility_classic.h"
 
 namespace smokevis {
@@ -167,13 +168,7 @@ std::string toText(const VisibilityRow& r, const Column& c) {
 
 double finiteOr0(double v) { return std::isfinite(v) ? v : 0.0; }
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, "", "cannot open the file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string readFile(const std::string& path) { return readInputFile(path, "the file"); }
 
 void writeFile(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
@@ -323,7 +318,7 @@ RowsFile readRowsJson(const std::string& path) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(readFile(path));
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range for 1e999
     throw InputError(path, "", std::string("malformed JSON: ") + e.what());
   }
   return rowsFromJson(j, path);

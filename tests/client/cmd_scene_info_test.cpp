@@ -39,5 +39,5 @@ TEST(SceneInfo, BadSceneExitsWithCode2AndNamesThePath) {
   EXPECT_NE(r.out.find(f + ": /camera/look_at: look_at must differ from position"), std::string::npos) << r.out;
   const CliResult m = runCli("scene-info " + testing::TempDir() + "/no_such_scene.json");
   EXPECT_EQ(m.rc, 2);
-  EXPECT_NE(m.out.find("cannot open scene file"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("no_such_scene.json: cannot open the scene file: no such file"), std::string::npos) << m.out;
 }

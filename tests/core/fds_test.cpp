@@ -376,3 +376,44 @@ TEST(FdsErrors, SmvVersion) {
   EXPECT_NE(e.find("truncated"), std::string::npos) << e;
   fs::remove_all(dir);
 }
+
+namespace {
+// A .smv the FDS reader must refuse or read without crashing: the corridor's own with one line
+// changed.
+std::string smvWith(const std::string& name, const std::string& from, const std::string& to) {
+  std::ifstream in(kCase + "/corridor.smv");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const size_t at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  text.replace(at, from.size(), to);
+  const fs::path dir = tempDir(name);
+  const std::string f = (dir / "corridor.smv").string();
+  std::ofstream(f) << text;
+  return f;
+}
+}  // namespace
+
+TEST(FdsErrors, HugeGridCountsAreRefusedNotAllocated) {
+  const std::string f = smvWith("gridmax", "   50   10   12    0", "   2147483647   10   12    0");
+  const std::string e = errorOf([&] { readSmv(f); });
+  EXPECT_NE(e.find("IBAR, JBAR, KBAR must be in [1, 100000]"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 228"), std::string::npos) << e;
+  fs::remove_all(fs::path(f).parent_path());
+}
+
+TEST(FdsErrors, LongAndOddFileNamesInTheSmvAreReadAsNames) {
+  // 30 000 characters of file name (std::regex overflowed its stack on these) and a mesh number
+  // past int's range (std::stoi threw an error naming no file).
+  const std::string f = smvWith("longname", " corridor_1.xyz", " corridor_" + std::string(30000, '1') + ".xyz");
+  const SmvCase c = readSmv(f);
+  EXPECT_EQ(c.meshes.size(), 1u);
+  const std::string g = smvWith("longq", " corridor_1_10p03.q", " corridor_1_" + std::string(30000, '7') + "p03.q");
+  const SmvCase d = readSmv(g);
+  ASSERT_FALSE(d.plot3d.empty());
+  EXPECT_NEAR(d.plot3d[0].time, 10.3, 1e-9);  // no time in an unreadable name: the .smv's own
+  EXPECT_FALSE(d.plot3d[0].exists);
+  fs::remove_all(fs::path(f).parent_path());
+  fs::remove_all(fs::path(g).parent_path());
+}

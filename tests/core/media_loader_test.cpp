@@ -69,11 +69,24 @@ TEST(MediaLoader, SmokeLayerFilesHoldDenseLayersAndSootDensities) {
     p.soot_density = soot;
     writeSmokeKeyframes(p, {0}, {1.0f}, dir);
     Scene s;
-    loadMediaSection(nlohmann::json::parse(std::string(R"([{"name": "smoke", )") +
-                                           (soot ? R"("quantity": "soot_density", )" : "") +
-                                           R"("keyframes": [{"time": 0, "vdb": "smoke_0.vdb", "grid": ")" +
-                                           (soot ? "soot_density" : "extinction") + R"("}]}])"),
-                     "scene.json", dir, s);
+    const auto section = nlohmann::json::parse(std::string(R"([{"name": "smoke", )") +
+                                               (soot ? R"("quantity": "soot_density", )" : "") +
+                                               R"("keyframes": [{"time": 0, "vdb": "smoke_0.vdb", "grid": ")" +
+                                               (soot ? "soot_density" : "extinction") + R"("}]}])");
+    if (!soot) {
+      // 6e4 1/m (beyond a half float) is written without overflow, and then refused by the medium,
+      // which accepts at most Medium::kMaxExtinction, naming the file and the grid.
+      try {
+        loadMediaSection(section, "scene.json", dir, s);
+        ADD_FAILURE() << "6e4 1/m accepted";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("smoke_0.vdb: grid 'extinction': extinction up to "), std::string::npos)
+            << e.what();
+        EXPECT_NE(std::string(e.what()).find("at most 10000 1/m"), std::string::npos) << e.what();
+      }
+      continue;
+    }
+    loadMediaSection(section, "scene.json", dir, s);
     const Medium& m = *s.media[0];
     // Inside the layer, well above the interface: the layer's extinction (the soot density times
     // FDS's 8700 m^2/kg), to the grid's own float precision.

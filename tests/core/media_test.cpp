@@ -307,3 +307,53 @@ TEST(Medium, DenseKeyframeCopiesSampleAsTheTree) {
     }
   }
 }
+
+TEST(Medium, TwoVoxelsFarApartKeepTheTreeWalkAndSampleRight) {
+  // Voxels 2^31 index steps apart: the dense copy's extent overflows 32 bits; the medium must fall
+  // back to the tree, not write past a buffer sized by the wrapped count.
+  openvdb::initialize();
+  auto g = openvdb::FloatGrid::create(0.0f);
+  g->setTransform(openvdb::math::Transform::createLinearTransform(1e-3));
+  g->setName("extinction");
+  g->tree().setValue(openvdb::Coord(-1073741000, 0, 0), 2.0f);
+  g->tree().setValue(openvdb::Coord(1073741000, 0, 0), 3.0f);
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  m->addKeyframe(kf(g, 0));
+  EXPECT_GT(m->bounds().hi.x, 1.07e6f);
+  EXPECT_LT(m->bounds().lo.x, -1.07e6f);
+  EXPECT_EQ(m->referenceExtinction({0.0f, 0.0f, 0.0f}, 0), 0.0f);  // between the two: no smoke
+}
+
+TEST(Medium, ExtinctionBeyondTheLimitIsRefusedNamingTheGrid) {
+  auto ok = makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return float(Medium::kMaxExtinction); });
+  auto too_dense = makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1.5e28f; });
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  EXPECT_NO_THROW(m->addKeyframe(kf(ok, 0)));
+  try {
+    m->addKeyframe(kf(too_dense, 10));
+    ADD_FAILURE() << "1.5e28 1/m accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 10000 1/m"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("grid 'extinction'"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(m->keyframes().size(), 1u);
+  // Soot density counts with its mass extinction: 2 kg/m^3 x 8700 m^2/kg is 17 400 1/m.
+  auto soot = Medium::heterogeneous("soot", DensityQuantity::SootDensity);
+  soot->setMassExtinction(8700);
+  EXPECT_THROW(soot->addKeyframe(kf(makeGrid(2, 2, 2, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return 2.0f; }), 0)),
+               InputError);
+}
+
+TEST(Medium, RemoveKeyframeUndoesAnAdd) {
+  auto a = makeGrid(3, 3, 3, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1.0f; });
+  auto b = makeGrid(3, 3, 3, 0.5, {0, 0, 0}, [](const openvdb::Vec3d&) { return 5.0f; });
+  auto m = Medium::heterogeneous("smoke", DensityQuantity::Extinction);
+  m->addKeyframe(kf(a, 0));
+  const float before = m->referenceExtinction({0.7f, 0.7f, 0.7f}, 20);
+  m->addKeyframe(kf(b, 10));
+  EXPECT_FLOAT_EQ(m->referenceExtinction({0.7f, 0.7f, 0.7f}, 20), 5.0f);
+  EXPECT_TRUE(m->removeKeyframe(10));
+  EXPECT_FALSE(m->removeKeyframe(10));
+  EXPECT_EQ(m->keyframes().size(), 1u);
+  EXPECT_FLOAT_EQ(m->referenceExtinction({0.7f, 0.7f, 0.7f}, 20), before);
+}

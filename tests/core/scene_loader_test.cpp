@@ -619,3 +619,20 @@ TEST(SceneLoader, FdsCorridorSmokeMatchesFdsDevices) {
   }
   EXPECT_EQ(checked, 12);
 }
+
+TEST(SceneLoaderErrors, CoordinatesAndLightAmountsBeyondAnyBuildingAreRefused) {
+  // Beyond 1e7 m Embree's ray setup aborts the process; beyond 1e12 cd a light's terms overflow.
+  json j = baseScene();
+  j["camera"]["position"] = json::parse("[18446744073709551617, 0.5, 2]");
+  expectErrorJ(j, "/camera/position/0", "coordinate beyond 1e7 m");
+  j = baseScene();
+  j["objects"][0]["vertices"][1] = json::parse("[2e7, 0, 0]");
+  expectErrorJ(j, "/objects/0", "beyond 1e7 m");
+  j = baseScene();
+  j["lights"] = json::parse(R"([{"type": "point", "position": [0.5, 0.5, 1], "flux": 1e308, "spectrum": {"blackbody": 3000}}])");
+  expectErrorJ(j, "/lights/0", "beyond 1e12");
+  j["lights"][0]["flux"] = 1e6;  // a bright but real lamp
+  EXPECT_NO_THROW(load(j));
+  j["lights"] = json::parse(R"([{"type": "sun", "direction": [0, -1, 0], "illuminance": 1e30, "spectrum": {"blackbody": 5800}}])");
+  expectErrorJ(j, "/lights/0/illuminance", "beyond 1e12 lx");
+}

@@ -84,3 +84,45 @@ TEST(DaemonKeyframes, AddedKeyframeRendersAsTheSceneThatListsItAndSurvivesKillDa
   expectSameImages(t.path / "local", t.path / "restarted");
   EXPECT_EQ(d.terminate(), 0);
 }
+
+namespace {
+// A copy of a bundled FDS keyframe with one byte changed (offset 9359, 0x00 -> 0xb1): reading it
+// corrupts OpenVDB's heap ("malloc(): corrupted top size", abort). Found by fuzzing.
+fs::path heapCorruptingVdb(const fs::path& dir) {
+  fs::create_directories(dir);
+  const fs::path out = dir / "corrupt.vdb";
+  fs::copy_file(fs::path(sourceDir()) / "scenes/fds-corridor/smoke/corridor_plot3d_0002_t30.01.vdb", out,
+                fs::copy_options::overwrite_existing);
+  std::fstream f(out, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(9359);
+  f.put(char(0xb1));
+  return out;
+}
+}  // namespace
+
+TEST(DaemonKeyframes, AVdbThatCrashesItsReaderIsRefusedAndTheDaemonKeepsWhatItHolds) {
+  TempDir t("crashvdb");
+  const fs::path bad = heapCorruptingVdb(t.path / "bad");
+  const fs::path scene = twoKeyframeCorridor(t.path / "scene");
+  Daemon d(t.path / "data");
+  d.start();
+  ProcResult r = runClient({"--server", d.address(), "scene", "load", scene.string(), "--id", "corr"});
+  ASSERT_EQ(r.rc, 0) << r.err;
+  r = runClient({"--server", d.address(), "keyframe", "add", "corr", bad.string(), "--time", "180"});
+  EXPECT_EQ(r.rc, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("could not be read safely"), std::string::npos) << r.err << d.log();
+  EXPECT_NE(r.err.find("corrupt.vdb"), std::string::npos) << "names the user's file: " << r.err;
+  // A scene whose own keyframe is that file: refused the same way.
+  const fs::path scene2 = twoKeyframeCorridor(t.path / "scene2");
+  fs::copy_file(bad, scene2.parent_path() / "smoke_1.vdb", fs::copy_options::overwrite_existing);
+  r = runClient({"--server", d.address(), "scene", "load", scene2.string(), "--id", "corr2"});
+  EXPECT_EQ(r.rc, 2) << r.out << r.err;
+  EXPECT_NE(r.err.find("could not be read safely"), std::string::npos) << r.err;
+  // The daemon is up and holds what it held.
+  r = runClient({"--server", d.address(), "scene", "list"});
+  ASSERT_EQ(r.rc, 0) << r.err << d.log();
+  EXPECT_NE(r.out.find("corr"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("2 keyframes"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("corr2"), std::string::npos) << r.out;
+  EXPECT_EQ(d.terminate(), 0);
+}

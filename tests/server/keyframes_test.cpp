@@ -14,6 +14,7 @@
 #include "core/error.h"
 #include "core/media.h"
 #include "core/scene_loader.h"
+#include "tests/core/media_test_util.h"
 
 using namespace smokevis;
 using namespace smokevis::server;
@@ -41,7 +42,7 @@ KeyframeRow row(double time, const std::string& vdb) {
 }
 }  // namespace
 
-TEST(AddKeyframe, ANewTimeIsPersistedThenAdded) {
+TEST(AddKeyframe, ANewTimeIsAddedThenPersisted) {
   Held s;
   const size_t before = s.medium().keyframes().size();
   int persisted = 0;
@@ -52,7 +53,7 @@ TEST(AddKeyframe, ANewTimeIsPersistedThenAdded) {
   });
   EXPECT_EQ(r, KeyframeAttach::Added);
   EXPECT_EQ(persisted, 1);
-  EXPECT_EQ(seen_when_persisting, before);  // persisted before the medium changed
+  EXPECT_EQ(seen_when_persisting, before + 1);  // journaled once the medium took it
   EXPECT_EQ(s.medium().keyframes().size(), before + 1);
   ASSERT_EQ(s.h.keyframes.size(), 1u);
   EXPECT_EQ(s.h.keyframes[0].medium, "smoke");  // the medium's real name, though the row said ""
@@ -132,5 +133,27 @@ TEST(AddKeyframe, ANonVdbFileIsAnInputErrorAndNothingIsPersisted) {
   EXPECT_THROW(addKeyframeToScene(s.h, k, bad.string(), true, [&] { ++persisted; }), InputError);
   fs::remove(bad);
   EXPECT_EQ(persisted, 0);
+  EXPECT_TRUE(s.h.keyframes.empty());
+}
+
+TEST(AddKeyframe, SmokeDenserThanTheLimitIsRefusedAndNeverPersisted) {
+  Held s;
+  const size_t before = s.medium().keyframes().size();
+  const fs::path dense = fs::temp_directory_path() / ("smokevis_keyframes_dense_" + std::to_string(::getpid()) + ".vdb");
+  // 2 x 10^4 1/m in one voxel: over Medium::kMaxExtinction, where free-flight steps would stall.
+  smokevis::testing::writeGrids(dense.string(),
+                                {smokevis::testing::makeGrid(4, 4, 4, 0.25, openvdb::Vec3d(0.5, 0.5, 0.5), [](const openvdb::Vec3d& p) {
+                                   return p.x() < 0.7 && p.y() < 0.7 && p.z() < 0.7 ? 2e4f : 1.0f;
+                                 })});
+  int persisted = 0;
+  try {
+    addKeyframeToScene(s.h, row(180, "unused"), dense.string(), true, [&] { ++persisted; });
+    FAIL() << "2e4 1/m was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 10000 1/m"), std::string::npos) << e.what();
+  }
+  fs::remove(dense);
+  EXPECT_EQ(persisted, 0);
+  EXPECT_EQ(s.medium().keyframes().size(), before);
   EXPECT_TRUE(s.h.keyframes.empty());
 }

@@ -251,6 +251,21 @@ TEST(VisibilityClassic, SignsRoutesFile) {
   EXPECT_NE(err(R"({"signs": [{"id": "a", "type": "emitting", "position": [0,0], "omni": true}], "routes": [{"points": [[0,0,0]]}]})")
                 .find("/signs/0/position"),
             std::string::npos);
+  // Bounds that keep a study finite: a sign 10 000 km away, 1e21 observer points on a 9 m route.
+  EXPECT_NE(err(R"({"signs": [{"id": "a", "type": "emitting", "position": [1e8,0,0], "omni": true}], "routes": [{"points": [[0,0,0]]}]})")
+                .find("/signs/0/position/0: expected a finite coordinate within 1e7 m"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"signs": [{"id": "a", "type": "emitting", "position": [0,0,0], "omni": true}], "routes": [{"points": [[0.5,1,1.8],[9.5,1,1.8]], "spacing": 1e-20}]})")
+                .find("/routes/0/spacing: spacing"),
+            std::string::npos);
+}
+
+TEST(VisibilityClassic, PathAveragedExtinctionCapsItsSamples) {
+  // 2e7 m at a 1e-4 m step would be 2e11 samples: capped at kMaxSightSamples, still the mean.
+  long calls = 0;
+  const double k = pathAveragedExtinction([&](const Vec3&) { ++calls; return 0.5f; }, Vec3(-1e7f, 0, 0), Vec3(1e7f, 0, 0), 1e-4f);
+  EXPECT_EQ(calls, kMaxSightSamples);
+  EXPECT_DOUBLE_EQ(k, 0.5);
 }
 
 TEST(VisibilityClassic, CsvAndJson) {

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
@@ -137,6 +138,15 @@ TEST(VisibilityRows, JsonRoundTripAndNoNonFinite) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_EQ(e.field(), "/rows/1/contrast");
+  }
+  // A number no double holds is the file's error, not an internal one.
+  std::ofstream(dir / "huge.json") << R"({"format": "smokevis-visibility-rows/1", "rows": [{"c_factor": 1e999}]})";
+  try {
+    readRowsJson((dir / "huge.json").string());
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), (dir / "huge.json").string());
+    EXPECT_NE(std::string(e.what()).find("malformed JSON"), std::string::npos) << e.what();
   }
   std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,132 @@
+#include "server/input_check.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <sstream>
+#include <thread>
+#include <vector>
+
+#include "core/error.h"
+#include "core/media.h"
+#include "core/scene_loader.h"
+
+extern char** environ;
+
+namespace smokevis::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string& checkExecutable() {
+  static std::string path;
+  return path;
+}
+
+void runChild(const std::vector<std::string>& args, const std::string& file) {
+  if (checkExecutable().empty()) return;
+  // The child's stderr goes to a temporary file (no pipe to drain while waiting).
+  const fs::path err = fs::temp_directory_path() / ("smokevisd_check_" + std::to_string(::getpid()) + "_" +
+                                                     std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id())));
+  std::vector<std::string> a = {"smokevisd", "--check-input"};
+  a.insert(a.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, checkExecutable().c_str(), &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) throw std::runtime_error(std::string("cannot start the input check process: ") + std::strerror(rc));
+  int status = 0;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(kInputCheckSeconds);
+  bool timed_out = false;
+  for (;;) {
+    const pid_t w = ::waitpid(pid, &status, WNOHANG);
+    if (w == pid) break;
+    if (w < 0 && errno != EINTR) throw std::runtime_error(std::string("waitpid: ") + std::strerror(errno));
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      timed_out = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::string out;
+  {
+    std::ifstream in(err);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    out = ss.str();
+  }
+  std::error_code ec;
+  fs::remove(err, ec);
+  if (timed_out)
+    throw InputError(file, "", "could not be read safely: reading it took longer than " +
+                                   std::to_string(int(kInputCheckSeconds)) + " s");
+  if (WIFSIGNALED(status))
+    throw InputError(file, "", "could not be read safely: reading it stopped the checking process (signal " +
+                                   std::to_string(WTERMSIG(status)) + "); the file is corrupt or truncated");
+  const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 3;
+  if (code == 0) return;
+  if (code == 2) {  // file, field, message on three lines
+    std::istringstream in(out);
+    std::string f, field, msg;
+    std::getline(in, f);
+    std::getline(in, field);
+    std::getline(in, msg, '\0');
+    throw InputError(f, field, msg);
+  }
+  if (out.find("bad_alloc") != std::string::npos)
+    throw InputError(file, "", "could not be read safely: reading it needs more than " +
+                                   std::to_string(kInputCheckMemoryBytes >> 30) + " GiB (a corrupt size in the file?)");
+  throw InputError(file, "", "could not be read: " + (out.empty() ? std::string("the check failed") : out));
+}
+
+}  // namespace
+
+void setInputCheckExecutable(const std::string& path) { checkExecutable() = path; }
+
+void checkSceneInChild(const std::string& scene_json) { runChild({"scene", scene_json}, scene_json); }
+
+void checkVdbInChild(const std::string& vdb, const std::string& grid) { runChild({"vdb", vdb, grid}, vdb); }
+
+int runInputCheck(int argc, char** argv) {
+  const rlimit lim{kInputCheckMemoryBytes, kInputCheckMemoryBytes};
+  ::setrlimit(RLIMIT_AS, &lim);
+  try {
+    const std::string kind = argc > 2 ? argv[2] : "";
+    if (kind == "scene" && argc == 4) {
+      loadScene(argv[3]);
+    } else if (kind == "vdb" && argc == 5) {
+      MediumKeyframe kf = Medium::readKeyframe(argv[3], argv[4], 0.0f);
+      // As the daemon will hold it: the dense copy and the majorant grid are built too.
+      Medium::heterogeneous("check", DensityQuantity::Extinction)->addKeyframe(std::move(kf));
+    } else {
+      std::fprintf(stderr, "usage: smokevisd --check-input scene FILE | vdb FILE GRID\n");
+      return 3;
+    }
+  } catch (const InputError& e) {
+    std::fprintf(stderr, "%s\n%s\n%s", e.file().c_str(), e.field().c_str(), e.message().c_str());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s", e.what());
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace smokevis::server
