@@ -108,6 +108,9 @@ std::vector<fds::WrittenKeyframe> convertFdsCase(const FdsConvertOptions& o, con
     if (dumps.empty() || dumps.back() != best) dumps.push_back(best);
   }
   VdbOptions vo;
+  if (o.voxel != 0 && !(o.voxel >= 1e-3 && o.voxel <= 100))
+    throw UsageError("--voxel: expected a voxel size in [0.001, 100] m (or none: the finest FDS cell), got " +
+                     std::to_string(o.voxel));
   vo.voxel_size = o.voxel;
   return writeVdbKeyframes(fc, src, pl, out_dir, vo, dumps);
 }

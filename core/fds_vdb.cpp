@@ -40,8 +40,9 @@ std::vector<double> numbers(const std::string& s, const std::string& source, con
       v.push_back(std::stod(tok, &used));
       while (used < tok.size() && std::isspace(static_cast<unsigned char>(tok[used]))) ++used;
       if (used != tok.size()) throw std::invalid_argument(tok);
+      if (!(std::fabs(v.back()) <= 1e7)) throw std::out_of_range(tok);  // NaN, Inf, beyond scene coordinates
     } catch (const std::exception&) {
-      throw InputError(source, field, "'" + tok + "' is not a number");
+      throw InputError(source, field, "'" + tok + "' is not a number within 1e7 (m or degrees)");
     }
   }
   return v;
@@ -62,6 +63,8 @@ void checkRigid(const Placement& p, const std::string& source, const std::string
                      p.r[0][2] * (p.r[1][0] * p.r[2][1] - p.r[1][1] * p.r[2][0]);
   if (det < 0) throw InputError(source, field, "the placement is a reflection (determinant -1); use a rotation");
 }
+
+constexpr double kMaxVdbVoxels = double(1 << 27);  // 134 M voxels, ~0.5 GB of floats a keyframe
 
 std::once_flag g_vdb_init;
 void initVdb() {
@@ -176,7 +179,15 @@ openvdb::FloatGrid::Ptr extinctionToVdb(const ExtinctionField& field, const Plac
       lo[a] = std::min(lo[a], m.lo()[a]);
       hi[a] = std::max(hi[a], m.hi()[a]);
     }
+  if (!(h >= 1e-3 && h <= 100))
+    throw InputError(case_name, "voxel size", "expected a voxel size in [0.001, 100] m, got " + std::to_string(h));
   int n[3];
+  double cells = 1;
+  for (int a = 0; a < 3; ++a) cells *= std::ceil((hi[a] - lo[a]) / h - 1e-6) + 1;
+  if (!(cells <= double(kMaxVdbVoxels)))
+    throw InputError(case_name, "voxel size",
+                     "a voxel of " + std::to_string(h) + " m gives " + std::to_string(cells) +
+                         " voxels over the case; at most " + std::to_string(kMaxVdbVoxels) + " (choose a larger --voxel)");
   for (int a = 0; a < 3; ++a) n[a] = int(std::ceil((hi[a] - lo[a]) / h - 1e-6)) + 1;
 
   auto grid = openvdb::FloatGrid::create(0.0f);

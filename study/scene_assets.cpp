@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
+#include <cctype>
 #include <functional>
 #include <set>
 
@@ -77,6 +79,26 @@ std::vector<SceneFile> collectSceneFiles(const std::string& scene_path) {
     const std::string rel = fs::path(s).lexically_normal().generic_string();
     if (seen.insert(rel).second) files.push_back({rel, cand.string(), 0, ""});
   });
+  // An OBJ names its materials' files itself ("mtllib a.mtl", relative to the OBJ's folder): they
+  // are part of the scene too, or the daemon's copy of an OBJ scene loses its materials' file.
+  for (size_t i = 0, n = files.size(); i < n; ++i) {
+    std::string ext = fs::path(files[i].rel_path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext != ".obj") continue;
+    std::ifstream obj(files[i].abs_path);
+    for (std::string line; std::getline(obj, line);) {
+      if (line.rfind("mtllib", 0) != 0 || line.size() < 7 || !std::isspace(static_cast<unsigned char>(line[6]))) continue;
+      std::istringstream names(line.substr(7));
+      for (std::string name; names >> name;) {
+        const std::string rel = (fs::path(files[i].rel_path).parent_path() / name).lexically_normal().generic_string();
+        if (looksEscaping(rel))
+          throw InputError(files[i].abs_path, "mtllib", "'" + name + "' lies outside the scene's directory");
+        const fs::path cand = fs::path(files[i].abs_path).parent_path() / name;
+        std::error_code ec;
+        if (fs::is_regular_file(cand, ec) && seen.insert(rel).second) files.push_back({rel, cand.string(), 0, ""});
+      }
+    }
+  }
   for (auto& f : files) {
     f.size = fs::file_size(f.abs_path);
     f.sha256 = sha256File(f.abs_path);

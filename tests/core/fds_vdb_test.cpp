@@ -7,6 +7,7 @@
 #include <openvdb/io/File.h>
 #include <openvdb/tools/Interpolation.h>
 
+#include <functional>
 #include <random>
 
 #include "core/error.h"
@@ -149,4 +150,27 @@ TEST(FdsVdb, CaseRecordedRelativeToTheOutputFolder) {
   EXPECT_EQ(caseRelativeTo("data/fds/c.smv", "scenes/s/smoke"), "../../../data/fds/c.smv");
   fs::current_path(cwd);
   fs::remove_all(dir);
+}
+
+TEST(FdsVdb, VoxelSizesAndPlacementsOutsideTheirRangeAreInputErrors) {
+  const FdsCase fc(kSmv);
+  const ExtinctionField f = fc.extinction(Source::Plot3d, 0);
+  auto error = [&](const std::function<void()>& fn) {
+    try {
+      fn();
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // 1e-300 m made OpenVDB throw ArithmeticError; 2 mm over this 10 m corridor is 3e8 voxels.
+  for (const double h : {1e-300, 2e-3, 1e300}) {
+    VdbOptions o;
+    o.voxel_size = h;
+    EXPECT_NE(error([&] { extinctionToVdb(f, Placement{}, o, kSmv); }).find("voxel size"), std::string::npos) << h;
+  }
+  // A NaN translation was written into the VDB's transform (and as null into keyframes.json).
+  EXPECT_NE(error([] { Placement::parse("translate:nan,0,0"); }).find("is not a number"), std::string::npos);
+  EXPECT_NE(error([] { Placement::parse("rotate_x:inf"); }).find("is not a number"), std::string::npos);
+  EXPECT_NE(error([] { Placement::parse("translate:1e300,0,0"); }).find("within 1e7"), std::string::npos);
 }

@@ -42,6 +42,29 @@ TEST(SceneAssets, CollectsReferencedFilesOnly) {
   fs::remove_all(d);
 }
 
+TEST(SceneAssets, AnObjsMaterialLibrariesAreUploadedWithIt) {
+  // The daemon refused such a scene that loads locally: box.mtl, named inside box.obj, stayed behind.
+  const fs::path d = fs::temp_directory_path() / ("smokevis_assets_mtl_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d / "meshes");
+  std::ofstream(d / "meshes" / "box.obj") << "mtllib box.mtl\nmtllib missing.mtl\nv 0 0 0\n";
+  std::ofstream(d / "meshes" / "box.mtl") << "newmtl m\nKd 0.5 0.5 0.5\n";
+  std::ofstream(d / "scene.json") << R"({"format": "smokevis-scene/1", "objects": [{"type": "obj", "file": "meshes/box.obj"}]})";
+  const auto files = collectSceneFiles((d / "scene.json").string());
+  std::map<std::string, SceneFile> by;
+  for (const auto& f : files) by[f.rel_path] = f;
+  EXPECT_EQ(files.size(), 3u);
+  EXPECT_TRUE(by.count("meshes/box.mtl"));  // a missing one is the loader's error to report, not the upload's
+  std::ofstream(d / "meshes" / "box.obj") << "mtllib ../../outside.mtl\nv 0 0 0\n";
+  try {
+    collectSceneFiles((d / "scene.json").string());
+    FAIL() << "an mtllib outside the scene's directory was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "mtllib");
+  }
+  fs::remove_all(d);
+}
+
 TEST(SceneAssets, EscapesRefused) {
   using nlohmann::json;
   EXPECT_NO_THROW(checkNoPathEscapes(json::parse(R"({"a": "x.csv", "description": "see /etc or ../docs"})"), "s"));
