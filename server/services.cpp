@@ -489,24 +489,12 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
     const fs::path tmp = dest.string() + ".part";
     fs::copy_file(source_path, tmp, fs::copy_options::overwrite_existing);
     row.file = dest.string();
-    KeyframeAttach attached = KeyframeAttach::Added;
-    {
-      // Validate and attach under the scene's work lock: no job renders while the medium changes.
-      std::unique_lock<std::timed_mutex> lock(held->work_mutex, std::defer_lock);
-      while (!lock.try_lock_for(std::chrono::milliseconds(200)))
-        if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while waiting for the scene"};
-      // The file goes into place and its row into the journal before the medium changes: a failure
-      // there (disk full, journal error) leaves the held scene as it was, not ahead of the journal.
-      bool moved = false;
-      auto persist = [&] {
-        fs::rename(tmp, dest);
-        moved = true;
-        d_.journal.insertKeyframe(row);
-      };
+    // A refused keyframe leaves neither its staging copy nor its moved file; its error names the
+    // user's file.
+    bool moved = false;
+    auto refusingCleanly = [&](auto&& step) {
       try {
-        requireVdbMagic(tmp.string());
-        checkVdbInChild(tmp.string(), row.grid);  // a file that crashes OpenVDB's reader takes a child down
-        attached = addKeyframeToScene(*held, row, tmp.string(), /*refuse_different=*/true, persist);
+        step();
       } catch (const InputError& e) {
         std::error_code ec;
         fs::remove(tmp, ec);
@@ -516,6 +504,28 @@ grpc::Status SceneServiceImpl::AddKeyframe(grpc::ServerContext* ctx, grpc::Serve
         fs::remove(moved ? dest : tmp, ec);
         throw;
       }
+    };
+    // First read by a child process (a file that crashes OpenVDB's reader takes the child down),
+    // before the scene's work lock: jobs on the scene go on while it runs.
+    refusingCleanly([&] {
+      requireVdbMagic(tmp.string());
+      checkVdbInChild(tmp.string(), row.grid);
+    });
+    KeyframeAttach attached = KeyframeAttach::Added;
+    {
+      // Validate and attach under the scene's work lock: no job renders while the medium changes.
+      std::unique_lock<std::timed_mutex> lock(held->work_mutex, std::defer_lock);
+      while (!lock.try_lock_for(std::chrono::milliseconds(200)))
+        if (ctx->IsCancelled()) return {grpc::StatusCode::CANCELLED, "cancelled while waiting for the scene"};
+      // Once the medium holds the keyframe, the file goes into place and its row into the journal
+      // (addKeyframeToScene): a failure there (disk full, journal error) takes the keyframe out
+      // again, so the held scene is never ahead of the journal.
+      auto persist = [&] {
+        fs::rename(tmp, dest);
+        moved = true;
+        d_.journal.insertKeyframe(row);
+      };
+      refusingCleanly([&] { attached = addKeyframeToScene(*held, row, tmp.string(), /*refuse_different=*/true, persist); });
       if (attached == KeyframeAttach::AlreadyHeld) {  // the same smoke again: the held file stays
         std::error_code ec;
         fs::remove(tmp, ec);
