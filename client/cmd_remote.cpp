@@ -375,11 +375,9 @@ grpc::Status namingLocalFiles(const grpc::Status& s, const Study& study) {
   const std::string sent = "submitted study: ", inlined = "/visibility/signs_routes";
   std::string msg = s.error_message();
   if (s.ok() || msg.compare(0, sent.size(), sent) != 0) return s;
-  const std::string& signs = study.visibility.signs_routes_file;
-  const bool signs_from_file = study.visibility.enabled && !signs.empty() &&
-                               signs.find(" " + inlined) == std::string::npos;  // study.cpp names inline ones so
-  if (signs_from_file && msg.compare(sent.size(), inlined.size() + 1, inlined + "/") == 0)
-    msg = signs + ": " + msg.substr(sent.size() + inlined.size());
+  const StudyVisibility& v = study.visibility;
+  if (v.enabled && !v.signs_routes_inline && msg.compare(sent.size(), inlined.size() + 1, inlined + "/") == 0)
+    msg = v.signs_routes_file + ": " + msg.substr(sent.size() + inlined.size());
   else
     msg = study.file + ": " + msg.substr(sent.size());
   return grpc::Status(s.error_code(), msg, s.error_details());

@@ -254,12 +254,18 @@ MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::stri
   return kf;
 }
 
-void Medium::validateGrid(const MediumKeyframe& kf) {
-  std::string file = kf.source, grid = kf.grid ? kf.grid->getName() : "";
-  if (const size_t s = kf.source.find('\x1f'); s != std::string::npos) {
-    file = kf.source.substr(0, s);
-    grid = kf.source.substr(s + 1);
-  }
+namespace {
+// The file and grid a keyframe came from, for messages: kf.source is "<file>\x1f<grid>" when
+// read from a file (readKeyframe), else a label, with the grid's own name.
+std::pair<std::string, std::string> sourceFileAndGrid(const MediumKeyframe& kf) {
+  if (const size_t s = kf.source.find('\x1f'); s != std::string::npos)
+    return {kf.source.substr(0, s), kf.source.substr(s + 1)};
+  return {kf.source, kf.grid ? kf.grid->getName() : ""};
+}
+}  // namespace
+
+float Medium::validateGrid(const MediumKeyframe& kf) {
+  const auto [file, grid] = sourceFileAndGrid(kf);
   const std::string where = "grid '" + grid + "'";
   if (!kf.grid) throw InputError(file, where, "no grid");
   if (!std::isfinite(kf.time)) throw InputError(file, where, "keyframe time must be finite");
@@ -267,9 +273,13 @@ void Medium::validateGrid(const MediumKeyframe& kf) {
   if (g.background() != 0.0f)
     throw InputError(file, where, "background (inactive) value is " + std::to_string(g.background()) + ", expected 0");
   if (g.tree().activeVoxelCount() == 0) throw InputError(file, where, "grid is empty (no active voxels)");
+  float vmax = 0;
   for (auto it = g.tree().cbeginValueAll(); it; ++it) {
     const float v = *it;
-    if (std::isfinite(v) && v >= 0.0f) continue;
+    if (std::isfinite(v) && v >= 0.0f) {
+      if (it.isValueOn()) vmax = std::max(vmax, v);
+      continue;
+    }
     const openvdb::Coord c = it.getCoord();
     const Vec3 w = toVec3(g.transform().indexToWorld(c));
     throw InputError(file, where,
@@ -282,6 +292,7 @@ void Medium::validateGrid(const MediumKeyframe& kf) {
   if (!isFinite(b.lo) || !isFinite(b.hi) || b.empty())
     throw InputError(file, where, "grid transform gives non-finite world bounds");
   if (!g.transform().isLinear()) throw InputError(file, where, "only linear (affine) grid transforms are supported");
+  return vmax;
 }
 
 // A keyframe's voxel values on the index box that holds every non-zero value (leaf nodes and
@@ -365,18 +376,12 @@ std::shared_ptr<const Medium::DenseVoxels> Medium::makeDense(const openvdb::Floa
 }
 
 void Medium::addKeyframe(MediumKeyframe kf) {
-  validateGrid(kf);
+  const float vmax = validateGrid(kf);
   // sigma_t = value x scale (x the spectral shape, <= 1 at the reference wavelength's side it is
   // normalised to) must stay where free-flight sampling advances: beyond ~1e4 1/m a step falls
   // under a float's resolution of the distance and tracking stalls (and no smoke is that dense).
-  float vmax = 0;
-  for (auto it = kf.grid->tree().cbeginValueOn(); it; ++it) vmax = std::max(vmax, *it);
   if (double(vmax) * double(scale_) * double(std::max(1.0f, shape_max_)) > kMaxExtinction) {
-    std::string file = kf.source, grid = kf.grid->getName();
-    if (const size_t s = kf.source.find('\x1f'); s != std::string::npos) {
-      file = kf.source.substr(0, s);
-      grid = kf.source.substr(s + 1);
-    }
+    const auto [file, grid] = sourceFileAndGrid(kf);
     char buf[200];
     std::snprintf(buf, sizeof buf,
                   "extinction up to %.4g 1/m (value %.4g x %.4g); at most %.0f 1/m is accepted (an optical depth of "

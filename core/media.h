@@ -116,8 +116,9 @@ class Medium {
   // non-empty, all values finite and >= 0, background 0, finite world bounds. Throws InputError
   // naming the file and the grid.
   static MediumKeyframe readKeyframe(const std::string& vdb_file, const std::string& grid_name, float time);
-  // Validates an in-memory grid the same way (source names it in messages).
-  static void validateGrid(const MediumKeyframe& kf);
+  // Validates an in-memory grid the same way (source names it in messages); returns its largest
+  // active value.
+  static float validateGrid(const MediumKeyframe& kf);
 
   // Adds (or replaces, same time) a keyframe and rebuilds the majorant grid. Not concurrent with
   // lookups. Throws InputError for an invalid grid, or one whose extinction (value x scale)

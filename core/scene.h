@@ -39,6 +39,10 @@ struct TriangleMesh {
 
 class Medium;  // core/media.h
 
+// Scene coordinates (vertices, lights, cameras, signs, routes) lie within this many metres of the
+// origin: beyond it a float no longer resolves centimetres, and Embree's ray setup aborts.
+inline constexpr double kMaxSceneCoordinate = 1e7;
+
 struct Scene {
   std::string file;  // the JSON it came from ("" if built in code)
   std::string name;

@@ -31,7 +31,6 @@ using json = nlohmann::json;
 namespace fs = std::filesystem;
 
 constexpr double kPiD = 3.14159265358979323846;
-constexpr double kMaxCoordinate = 1e7;     // m from the origin (study camera keys: the same)
 constexpr double kMaxLightAmount = 1e12;   // cd, cd/m2 or lx: far beyond any real source
 
 std::string typeName(const json& j) {
@@ -174,12 +173,11 @@ class Loader {
     if (!(l > 0)) fail(path, "expected a non-zero direction vector");
     return d / l;
   }
-  // Positions within 1e7 m (10 000 km) of the origin, as study camera keys (study/study.cpp):
-  // beyond that a float no longer resolves centimetres, and Embree's ray setup fails (aborts).
+  // Positions within kMaxSceneCoordinate (1e7 m) of the origin (core/scene.h).
   Vec3 toMetres(const Vec3d& p, const std::string& path) const {
     const Vec3d m = p * unit_;
     for (int a = 0; a < 3; ++a)
-      if (!(std::fabs(m[a]) <= kMaxCoordinate))
+      if (!(std::fabs(m[a]) <= kMaxSceneCoordinate))
         fail(path + "/" + std::to_string(a), "coordinate beyond 1e7 m (got " + fmt(m[a]) + " m)");
     return Vec3(m);
   }
@@ -577,7 +575,7 @@ void Loader::objects(const json& j, const std::string& path) {
       worldd[i] = xf.apply(pts[i]) * unit_;
       world[i] = Vec3(worldd[i]);
       for (int a = 0; a < 3; ++a)
-        if (!(std::fabs(worldd[i][a]) <= kMaxCoordinate))
+        if (!(std::fabs(worldd[i][a]) <= kMaxSceneCoordinate))
           fail(p, "vertex " + std::to_string(i) + " is beyond 1e7 m of the origin after the transform (" + fmt(worldd[i][a]) + " m)");
     }
     std::vector<Triangle> keep;

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
+#include "core/scene.h"
 #include "core/json_parse.h"
 #include "study/visibility_classic.h"
 
@@ -74,7 +75,7 @@ struct Validator {
     Vec3 r;
     for (int i = 0; i < 3; ++i) {
       const double d = number(v[i], path + "/" + std::to_string(i));
-      if (std::fabs(d) > 1e7) fail(path + "/" + std::to_string(i), "coordinate beyond 1e7 m");
+      if (std::fabs(d) > kMaxSceneCoordinate) fail(path + "/" + std::to_string(i), "coordinate beyond 1e7 m");
       r[i] = float(d);
     }
     return r;
@@ -209,6 +210,7 @@ StudyVisibility parseVisibility(const Validator& V, const json& v, const std::st
   } else if (sr.is_object()) {
     sv.signs_routes = sr;
     sv.signs_routes_file = V.file + " /visibility/signs_routes";
+    sv.signs_routes_inline = true;
   } else {
     V.fail("/visibility/signs_routes", "expected a file name or a smokevis-signs-routes/1 object");
   }

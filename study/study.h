@@ -61,6 +61,7 @@ struct StudyVisibility {
   bool enabled = false;
   nlohmann::json signs_routes;    // the smokevis-signs-routes/1 document, inlined and validated
   std::string signs_routes_file;  // where it came from (for messages)
+  bool signs_routes_inline = false;  // given in the study itself (signs_routes_file: "<study> /visibility/signs_routes")
   bool rendered = true;           // the rendered metric for signs that name a scene object
   double threshold = 0.05;        // δ_c, rendered visible iff |C| >= δ_c
   int spp = 0;                    // per sign view; 0 = the study's spp

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/input_file.h"
+#include "core/scene.h"
 #include "core/json_parse.h"
 
 namespace smokevis {
@@ -207,7 +208,7 @@ Vec3 vec3(const json& j, const std::string& file, const std::string& path) {
   for (int i = 0; i < 3; ++i) {
     if (!j[size_t(i)].is_number()) throw InputError(file, path + "/" + std::to_string(i), "expected a number");
     const double x = j[size_t(i)].get<double>();
-    if (!(std::fabs(x) <= 1e7))  // as scene coordinates (core/scene_loader.cpp)
+    if (!(std::fabs(x) <= kMaxSceneCoordinate))
       throw InputError(file, path + "/" + std::to_string(i), "expected a finite coordinate within 1e7 m of the origin");
     v[i] = float(x);
   }

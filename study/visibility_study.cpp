@@ -93,12 +93,7 @@ void checkSignObjects(const Study& study, const Scene& scene) {
   const StudyVisibility& v = study.visibility;
   if (!v.enabled || !v.rendered) return;
   const SignsRoutes sr = parseSignsRoutes(v.signs_routes, v.signs_routes_file);
-  // Inlined signs and routes are named "<study> /visibility/signs_routes" (study/study.cpp).
-  const std::string inlined = " /visibility/signs_routes";
-  const bool is_inline = v.signs_routes_file.size() > inlined.size() &&
-                         v.signs_routes_file.compare(v.signs_routes_file.size() - inlined.size(), inlined.size(), inlined) == 0;
-  const std::string file = is_inline ? v.signs_routes_file.substr(0, v.signs_routes_file.size() - inlined.size())
-                                     : v.signs_routes_file;
+  const std::string& file = v.signs_routes_inline ? study.file : v.signs_routes_file;
   for (size_t i = 0; i < sr.signs.size(); ++i) {
     if (sr.signs[i].object.empty()) continue;
     const std::string field = "/signs/" + std::to_string(i) + "/object";
@@ -107,12 +102,11 @@ void checkSignObjects(const Study& study, const Scene& scene) {
     } catch (const InputError& e) {
       // The message without its "<scene file>: <field>: " (the daemon's copy of the scene means
       // nothing to the user): the error is in the signs, the scene is named by its name.
-      const std::string what = e.what(), prefix = InputError(e.file(), e.field(), "").what();
-      std::string msg = what.substr(std::min(what.size(), prefix.size()));
+      std::string msg = e.message();
       const std::string the_scene = "in the scene", named = "in scene '" + scene.name + "'";
       if (const auto p = msg.find(the_scene); p != std::string::npos && !scene.name.empty())
         msg.replace(p, the_scene.size(), named);
-      throw InputError(file, (is_inline ? "/visibility/signs_routes" : "") + field, msg);
+      throw InputError(file, (v.signs_routes_inline ? "/visibility/signs_routes" : "") + field, msg);
     }
   }
 }

@@ -11,23 +11,12 @@
 
 #include "server/journal.h"
 #include "server/scene_registry.h"
+#include "tests/server/job_rows.h"
 
 using namespace smokevis::server;
 namespace fs = std::filesystem;
 
-namespace {
-JobRow job(const std::string& id) {
-  JobRow r;
-  r.id = id;
-  r.scene_id = std::string("not-held");
-  r.study_json = std::string(R"({"format":"smokevis-study/1"})");
-  r.method = std::string("pt");
-  r.study_name = std::string("n");
-  r.frames_total = 1;
-  r.submitted_at = "2026-01-01T00:00:00.000Z";
-  return r;
-}
-}  // namespace
+using smokevis::server::testing::jobRow;
 
 TEST(JobManagerStart, AJobCutOffByACrashAtEachOfItsStartsFailsInsteadOfResuming) {
   for (const char* name : {"jobs", "scenes"})
@@ -39,7 +28,7 @@ TEST(JobManagerStart, AJobCutOffByACrashAtEachOfItsStartsFailsInsteadOfResuming)
   config.data_dir = dir.string();
   {
     Journal journal((dir / "journal.sqlite").string());
-    JobRow a = job("crashing"), b = job("cut-off-once");
+    JobRow a = jobRow("crashing"), b = jobRow("cut-off-once");
     journal.insertJob(a);
     journal.insertJob(b);
     for (int i = 0; i < kMaxAttemptsAfterCrash; ++i) journal.markRunning("crashing", "t");  // 3 starts, each cut off

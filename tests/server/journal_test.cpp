@@ -8,6 +8,8 @@
 #include <fstream>
 #include <vector>
 
+#include "tests/server/job_rows.h"
+
 using namespace smokevis::server;
 namespace fs = std::filesystem;
 
@@ -23,19 +25,7 @@ struct TempDir {
   ~TempDir() { fs::remove_all(p); }
 };
 
-JobRow job(const std::string& id, int priority) {
-  JobRow r;
-  r.id = id;
-  // std::string(...) and not operator=(const char*), which trips GCC 12's -Wrestrict false positive.
-  r.scene_id = std::string("s");
-  r.study_json = std::string(R"({"format":"smokevis-study/1"})");
-  r.method = std::string("pt");
-  r.study_name = std::string("n");
-  r.priority = priority;
-  r.frames_total = 3;
-  r.submitted_at = "2026-01-01T00:00:00.000Z";
-  return r;
-}
+using smokevis::server::testing::jobRow;
 }  // namespace
 
 TEST(Journal, JobsSurviveReopenAndRunningBecomesQueued) {
@@ -43,7 +33,7 @@ TEST(Journal, JobsSurviveReopenAndRunningBecomesQueued) {
   const std::string path = (t.p / "journal.sqlite").string();
   {
     Journal j(path);
-    JobRow a = job("a", 0), b = job("b", 5), c = job("c", 0);
+    JobRow a = jobRow("a", 0), b = jobRow("b", 5), c = jobRow("c", 0);
     j.insertJob(a);
     j.insertJob(b);
     j.insertJob(c);
@@ -71,7 +61,7 @@ TEST(Journal, JobsSurviveReopenAndRunningBecomesQueued) {
 TEST(Journal, FramesAreIdempotentAndOrdered) {
   TempDir t;
   Journal j((t.p / "journal.sqlite").string());
-  JobRow a = job("a", 0);
+  JobRow a = jobRow("a", 0);
   j.insertJob(a);
   FrameRow f;
   f.job_id = "a";
