@@ -184,7 +184,7 @@ foreach(m core cache study validation server client integration)
     endif()
     target_compile_definitions(${m}_tests PRIVATE SMOKEVIS_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
     # These tests run the real binaries: building the tests alone must not run stale ones.
-    if(m STREQUAL "client" AND TARGET smokevis)
+    if((m STREQUAL "client" OR m STREQUAL "core") AND TARGET smokevis)
       add_dependencies(${m}_tests smokevis)
     endif()
     if(m STREQUAL "integration" AND TARGET smokevis AND TARGET smokevisd)

@@ -10,8 +10,17 @@
 
 #include "client/commands.h"
 #include "core/error.h"
+#include "core/input_check.h"
+#include "core/scene_loader.h"
 
 namespace smokevis::client {
+
+// The in-process commands' scene: read first in a child process (core/input_check.h), so that a
+// file which crashes its reader (a corrupt .vdb) is an error naming the file, not an abort.
+inline Scene loadCheckedScene(const std::string& path) {
+  checkSceneInChild(path);
+  return loadScene(path);
+}
 
 // Output file whose directory must exist; `what` names the option in the message.
 inline void requireWritableOutput(const std::string& path, const std::string& option) {

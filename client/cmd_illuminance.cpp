@@ -75,7 +75,7 @@ struct IlluminanceOptions {
 void runIlluminance(const IlluminanceOptions& o) {
   requireWritableOutput(o.out, "--out");
   requireWritableOutput(o.stats, "--stats");
-  Scene scene = loadScene(o.scene);
+  Scene scene = loadCheckedScene(o.scene);
   const double unit = scene.units_to_metres;
   std::vector<std::string> rows;
   const std::vector<Sensor> sensors = readSensorsCsv(o.sensors, unit, &rows);

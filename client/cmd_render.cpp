@@ -45,7 +45,7 @@ void runRender(const RenderOptions& o) {
   }
   requireWritableOutput(o.stats, "--stats");
   requireWritableOutput(o.cache.records_png, "--records-png");
-  Scene scene = loadScene(o.scene);
+  Scene scene = loadCheckedScene(o.scene);
   const int spp = o.spp > 0 ? o.spp : defaultSpp(o.method, scene);
   Camera camera = scene.camera;
   if (o.width > 0) camera.width = o.width;

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "client/cli_util.h"
 #include "client/commands.h"
 #include "core/scene_loader.h"
 
@@ -119,7 +120,7 @@ const CommandRegistration reg(50, [](CLI::App& app) {
   cmd->add_option("scene", *file, "scene file (smokevis-scene/1, see docs/scene-format.md)")->required();
   cmd->add_flag("--json", *as_json, "print the summary as JSON");
   cmd->callback([file, as_json] {
-    const Scene s = loadScene(*file);
+    const Scene s = loadCheckedScene(*file);
     const nlohmann::json j = summarise(s);
     if (*as_json) std::cout << j.dump(2) << "\n";
     else printText(j);

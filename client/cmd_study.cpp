@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cache/render_methods.h"
+#include "client/cli_util.h"
 #include "client/commands.h"
 #include "client/progress_line.h"
 #include "core/error.h"
@@ -60,7 +61,7 @@ void runInProcess() {
   const std::string method = args.method.empty() ? study.method : args.method;
   checkMethod(method, args.study);
   spdlog::set_level(args.quiet ? spdlog::level::warn : spdlog::level::info);
-  const Scene scene = loadScene(study.scene.path);
+  const Scene scene = loadCheckedScene(study.scene.path);
   const RayTracer tracer(scene);
   auto cache = makeCacheState();
   ProgressLine bar("study " + study.name);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <memory>
 
+#include "client/cli_util.h"
 #include "client/commands.h"
 #include "core/error.h"
 #include "core/fds.h"
@@ -43,7 +44,7 @@ void run(const Options& o) {
   std::unique_ptr<RayTracer> tracer;
   LineOfSightFn los;
   if (!o.scene.empty()) {
-    scene = std::make_unique<Scene>(loadScene(o.scene));
+    scene = std::make_unique<Scene>(loadCheckedScene(o.scene));
     tracer = std::make_unique<RayTracer>(*scene);
     los = lineOfSight(*tracer);
   } else {

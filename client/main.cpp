@@ -1,10 +1,12 @@
 // smokevis: the command-line client. Runs work in-process through study/ when no --server is
 // named; the subcommands live in client/cmd_*.cpp and register themselves (client/commands.h).
 #include <algorithm>
+#include <cstring>
 #include <iostream>
 
 #include "client/commands.h"
 #include "core/error.h"
+#include "core/input_check.h"
 
 namespace smokevis::client {
 
@@ -21,6 +23,9 @@ CommandRegistration::CommandRegistration(int order, Registrar r) {
 
 int main(int argc, char** argv) {
   using namespace smokevis::client;
+  // The child that reads a scene first for the in-process commands (core/input_check.h).
+  if (argc >= 2 && std::strcmp(argv[1], "--check-input") == 0) return smokevis::runInputCheck(argc, argv);
+  smokevis::setInputCheckExecutable("/proc/self/exe", "smokevis");
   CLI::App app{"smokevis — spectral lighting and visibility in smoke-filled buildings"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Show help for all subcommands");

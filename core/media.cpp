@@ -6,11 +6,15 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <new>
+#include <stdexcept>
+#include <vector>
 
-#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/io/File.h>
 #include <openvdb/tools/Interpolation.h>
 
 #include "core/error.h"
+#include "core/input_check.h"
 #include "core/majorant_grid.h"
 
 namespace smokevis {
@@ -170,11 +174,54 @@ std::shared_ptr<Medium> Medium::heterogeneous(const std::string& name, DensityQu
 namespace {
 // A VDB file cut short (an interrupted copy or upload, a full disk) still opens: OpenVDB reads the
 // header and the topology and leaves the missing voxel values as they come, so the smoke is wrong
-// without an error. The file's grid descriptors (header, file metadata, then per grid its name and
-// byte offsets: OpenVDB's File::readGridDescriptors layout) say where each grid's data ends;
-// this returns why the file is short, or "" when every grid ends within it (or the file has no
-// offsets to check: files written as a stream).
-std::string vdbTruncation(const std::string& path) {
+// without an error. And OpenVDB's reader trusts the counts and lengths in the header: a flipped
+// byte there makes it allocate gigabytes (a 2 GB grid name; 4e9 metadata entries read past the end
+// for half a minute). This walks the file's header, its grid descriptors and each grid's own
+// metadata (the layout of OpenVDB's File::readGridDescriptors and Archive::readGrid) checking every
+// count and length against the bytes the file has, and each grid's end against its size. Returns
+// what is wrong, or "" (also for files written as a stream, which have no offsets to check).
+class VdbHeaderWalk {
+ public:
+  VdbHeaderWalk(std::istream& is, uint64_t size) : is_(is), size_(size) {}
+  uint64_t left() { return size_ - std::min<uint64_t>(size_, uint64_t(std::max<std::streamoff>(0, is_.tellg()))); }
+  // A uint32 length (or count of items of at least `unit` bytes), within the bytes left.
+  uint32_t length(const char* what, uint64_t unit = 1) {
+    const uint64_t at = uint64_t(is_.tellg());
+    uint32_t n = 0;
+    is_.read(reinterpret_cast<char*>(&n), sizeof n);
+    if (!is_) throw Fault(std::string(what) + " at byte " + std::to_string(at) + " is cut short");
+    if (uint64_t(n) * unit > left())
+      throw Fault(std::string(what) + " at byte " + std::to_string(at) + " is " + std::to_string(n) +
+                  (unit > 1 ? ", more than the " + std::to_string(left()) + " bytes left in the file can hold"
+                            : " bytes, more than the " + std::to_string(left()) + " bytes left in the file"));
+    return n;
+  }
+  std::string string(const char* what) {
+    std::string s(length(what), '\0');
+    if (!s.empty()) is_.read(s.data(), std::streamsize(s.size()));
+    return s;
+  }
+  void skip(uint64_t n) { is_.seekg(std::streamoff(n), std::ios::cur); }
+  // A MetaMap (MetaMap::readMeta): a count, then per entry its name, its type name and its value
+  // as a byte count and that many bytes (12 bytes at least).
+  void metadata(const std::string& whose) {
+    const uint32_t n = length((whose + " metadata count").c_str(), 12);
+    for (uint32_t i = 0; i < n; ++i) {
+      string((whose + " metadata name").c_str());
+      string((whose + " metadata type").c_str());
+      skip(length((whose + " metadata value size").c_str()));
+    }
+  }
+  struct Fault {
+    std::string what;
+  };
+
+ private:
+  std::istream& is_;
+  uint64_t size_;
+};
+
+std::string vdbHeaderFault(const std::string& path) {
   const uint64_t size = std::filesystem::file_size(path);
   std::ifstream is(path, std::ios::binary);
   int64_t magic = 0;
@@ -192,20 +239,39 @@ std::string vdbTruncation(const std::string& path) {
     is.ignore(1);  // the file-wide compression flag of those versions
   is.ignore(36);   // the UUID, as text
   if (!is) return "the header is cut short (" + std::to_string(size) + " bytes)";
-  openvdb::io::setVersion(is, openvdb::VersionId(library[0], library[1]), version);
-  openvdb::MetaMap meta;
-  meta.readMeta(is);
-  int32_t grids = 0;
-  is.read(reinterpret_cast<char*>(&grids), sizeof grids);
-  if (!is || grids < 0) return "the grid count is cut short (" + std::to_string(size) + " bytes)";
-  for (int32_t i = 0; i < grids; ++i) {
-    openvdb::io::GridDescriptor gd;
-    gd.read(is);
-    if (!is) return "grid " + std::to_string(i) + "'s descriptor is cut short (" + std::to_string(size) + " bytes)";
-    if (gd.getEndPos() < 0 || uint64_t(gd.getEndPos()) > size)
-      return "grid '" + gd.gridName() + "' ends at byte " + std::to_string(gd.getEndPos()) + " but the file has " +
-             std::to_string(size) + " bytes";
-    is.seekg(gd.getEndPos());
+  VdbHeaderWalk walk(is, size);
+  try {
+    walk.metadata("the file's");
+    // A descriptor (GridDescriptor::read): name, type, instance parent, three int64 offsets.
+    const uint32_t grids = walk.length("the grid count", 3 * 4 + 3 * 8);
+    struct Grid {
+      std::string name;
+      int64_t pos[3];  // grid, block, end
+    };
+    std::vector<Grid> gs(grids);
+    for (uint32_t i = 0; i < grids; ++i) {
+      gs[i].name = walk.string("a grid name");
+      walk.string("a grid type");
+      walk.string("an instance parent name");
+      is.read(reinterpret_cast<char*>(gs[i].pos), sizeof gs[i].pos);
+      if (!is) return "grid " + std::to_string(i) + "'s descriptor is cut short (" + std::to_string(size) + " bytes)";
+      const int64_t grid_pos = gs[i].pos[0], end = gs[i].pos[2];
+      if (end < 0 || uint64_t(end) > size)
+        return "grid '" + gs[i].name + "' ends at byte " + std::to_string(end) + " but the file has " +
+               std::to_string(size) + " bytes";
+      if (grid_pos < 0 || grid_pos > end)
+        return "grid '" + gs[i].name + "' starts at byte " + std::to_string(grid_pos) + ", outside the file or after its end";
+      is.seekg(end);
+    }
+    // Each grid's data begins with its compression flags and its own metadata (Archive::readGrid).
+    const int flags = version >= openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION ? 4 : 0;
+    for (const Grid& g : gs) {
+      is.seekg(g.pos[0] + flags);
+      walk.metadata("grid '" + g.name + "'");
+      if (!is) return "grid '" + g.name + "' metadata is cut short";
+    }
+  } catch (const VdbHeaderWalk::Fault& f) {
+    return f.what;
   }
   return "";
 }
@@ -213,12 +279,13 @@ std::string vdbTruncation(const std::string& path) {
 
 MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::string& grid_name, float time) {
   initializeOpenVdb();
+  const ReadingInputFile reading(vdb_file);  // names this file if reading it kills the check's child
   const std::string where = "grid '" + grid_name + "'";
   if (!std::filesystem::is_regular_file(vdb_file))
     throw InputError(vdb_file, where, "VDB file not found (paths are relative to the scene file)");
   std::string short_by;
   try {
-    short_by = vdbTruncation(vdb_file);
+    short_by = vdbHeaderFault(vdb_file);
   } catch (const openvdb::Exception& e) {
     short_by = std::string("its header cannot be read: ") + e.what();
   }
@@ -243,6 +310,12 @@ MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::stri
     file.close();
   } catch (const openvdb::Exception& e) {
     throw InputError(vdb_file, where, std::string("cannot read VDB file: ") + e.what());
+  } catch (const std::bad_alloc&) {
+    throw InputError(vdb_file, where, "cannot read VDB file: reading it needs more memory than there is "
+                                      "(a corrupt count or size in the file?)");
+  } catch (const std::length_error&) {
+    throw InputError(vdb_file, where, "cannot read VDB file: a count or size in it is beyond any array's "
+                                      "length (a corrupt file?)");
   }
   openvdb::FloatGrid::Ptr grid = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
   if (!grid) throw InputError(vdb_file, where, "grid is of type " + base->valueType() + ", expected float (FloatGrid)");

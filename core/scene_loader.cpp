@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -119,6 +120,27 @@ class Loader {
 
  private:
   [[noreturn]] void fail(const std::string& path, const std::string& msg) const { throw InputError(file_, path, msg); }
+
+  // tinyobjloader reads a vertex coordinate it cannot parse ("nan", "1e999", "1,5") as 0 and a
+  // missing one as 0, which moves the vertex silently: every `v` line needs three finite numbers.
+  void checkObjVertices(const std::string& file, const std::string& path, const std::string& rel) const {
+    std::istringstream in(readInputFile(file, "the OBJ file"));
+    std::string line;
+    for (long n = 1; std::getline(in, line); ++n) {
+      if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
+      std::istringstream words(line.substr(2));
+      std::string w;
+      for (int k = 0; k < 3; ++k) {
+        if (!(words >> w))
+          fail(path, "OBJ '" + rel + "' line " + std::to_string(n) + ": a vertex needs three coordinates (x y z)");
+        char* end = nullptr;
+        const double v = std::strtod(w.c_str(), &end);
+        if (end != w.c_str() + w.size() || !std::isfinite(v))
+          fail(path, "OBJ '" + rel + "' line " + std::to_string(n) + ": vertex coordinate '" + w.substr(0, 40) +
+                         "' is not a finite number");
+      }
+    }
+  }
 
   // --- typed access ---
   void expectObject(const json& j, const std::string& path, const char* what = "an object") const {
@@ -528,6 +550,7 @@ void Loader::objects(const json& j, const std::string& path) {
       const std::string fp = p + "/file";
       const std::string rel = string(required(o, p, "file", "path of a Wavefront OBJ file"), fp);
       const std::string f = resolve(rel, fp);
+      checkObjVertices(f, fp, rel);
       tinyobj::ObjReader reader;
       tinyobj::ObjReaderConfig cfg;
       cfg.triangulate = true;

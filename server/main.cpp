@@ -28,7 +28,7 @@
 #include "core/error.h"
 #include "core/input_file.h"
 #include "server/config.h"
-#include "server/input_check.h"
+#include "core/input_check.h"
 #include "server/job_manager.h"
 #include "server/journal.h"
 #include "server/scene_registry.h"
@@ -226,9 +226,9 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // The child that reads an untrusted file first (server/input_check.h).
-  if (argc >= 2 && std::strcmp(argv[1], "--check-input") == 0) return smokevis::server::runInputCheck(argc, argv);
-  smokevis::server::setInputCheckExecutable("/proc/self/exe");
+  // The child that reads an untrusted file first (core/input_check.h).
+  if (argc >= 2 && std::strcmp(argv[1], "--check-input") == 0) return smokevis::runInputCheck(argc, argv);
+  smokevis::setInputCheckExecutable("/proc/self/exe", "smokevisd");
   try {
     return run(argc, argv);
   } catch (const smokevis::InputError& e) {

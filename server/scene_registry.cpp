@@ -1,6 +1,6 @@
 #include "server/scene_registry.h"
 
-#include "server/input_check.h"
+#include "core/input_check.h"
 
 #include <chrono>
 #include <filesystem>

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <sys/wait.h>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "tests/client/run_cli.h"
+#include "tests/common/corrupt_files.h"
 
 namespace {
 
@@ -40,4 +42,21 @@ TEST(SceneInfo, BadSceneExitsWithCode2AndNamesThePath) {
   const CliResult m = runCli("scene-info " + testing::TempDir() + "/no_such_scene.json");
   EXPECT_EQ(m.rc, 2);
   EXPECT_NE(m.out.find("no_such_scene.json: cannot open the scene file: no such file"), std::string::npos) << m.out;
+}
+
+// A keyframe that corrupts OpenVDB's heap while it is read (tests/common/corrupt_files.h). The
+// in-process client reads the scene in a child process first, so this is an error naming the
+// file, as the daemon gives.
+TEST(SceneInfo, AKeyframeThatCrashesItsReaderIsAnErrorNamingItNotAnAbort) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::path(testing::TempDir()) / "crash_vdb_scene";
+  const fs::path scene = smokevis::testing::writeSceneWithHeapCorruptingKeyframe(dir);
+  const fs::path bad = dir / "smoke_1.vdb";
+  const CliResult r = runCli("scene-info " + scene.string());
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find(bad.string() + ": could not be read safely"), std::string::npos) << r.out;
+  // The same scene with its own keyframe back is read.
+  fs::copy_file(fs::path(SMOKEVIS_SOURCE_DIR) / "scenes/smoke-corridor/smoke_1.vdb", bad,
+                fs::copy_options::overwrite_existing);
+  EXPECT_EQ(runCli("scene-info " + scene.string()).rc, 0);
 }

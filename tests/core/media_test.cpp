@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
 
 #include <openvdb/tools/Interpolation.h>
 
@@ -141,6 +145,53 @@ TEST(Medium, RejectsBadGridsNamingFileAndGrid) {
     e = errorOf([&] { Medium::readKeyframe(cut, "extinction", 0); });
     EXPECT_NE(e.find("cut.vdb"), std::string::npos) << keep << ": " << e;
     EXPECT_NE(e.find("truncated"), std::string::npos) << keep << ": " << e;
+  }
+}
+
+// A flipped byte in a count or length of a VDB's header made OpenVDB's reader allocate gigabytes
+// (a 2 GB grid name; 4e9 metadata entries read past the end of the file for half a minute; found
+// by fuzzing). Each is refused at once, naming the file and what is wrong.
+TEST(Medium, CorruptCountsInAVdbHeaderAreRefusedBeforeTheyAreAllocated) {
+  const std::string dir = smokevis::testing::tempDir("media_counts");
+  auto g = makeGrid(4, 4, 4, 0.25, {0, 0, 0}, [](const openvdb::Vec3d&) { return 1.0f; }, "extinction");
+  const std::string whole = dir + "/whole.vdb";
+  smokevis::testing::writeGrids(whole, {g});
+  ASSERT_NO_THROW(Medium::readKeyframe(whole, "extinction", 0));
+  std::string bytes;
+  {
+    std::ifstream in(whole, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto u32 = [](uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+  // The grid name's length in its descriptor (name, type, instance parent, then the grid's byte
+  // offset), and the first entry of the grid's own metadata (after its compression flags and the
+  // entry count).
+  const size_t name_at = bytes.find(u32(10) + "extinction" + u32(16) + "Tree_float_5_4_3" + u32(0));
+  ASSERT_NE(name_at, std::string::npos);
+  int64_t grid_pos = 0;
+  std::memcpy(&grid_pos, bytes.data() + name_at + 4 + 10 + 4 + 16 + 4, 8);
+  ASSERT_GT(grid_pos, 0);
+  ASSERT_LT(uint64_t(grid_pos) + 12, bytes.size());
+  const size_t grid_meta_at = size_t(grid_pos) + 8;
+  const size_t file_meta_count_at = name_at - 8;  // then the grid count, then the descriptor
+  ASSERT_EQ(bytes.substr(file_meta_count_at, 8), u32(0) + u32(1)) << "no file metadata, one grid";
+  struct Flip {
+    size_t at;
+    uint32_t value;
+    const char* names;
+  };
+  for (const Flip& c : {Flip{name_at, 0x7fffffffu, "a grid name"}, Flip{file_meta_count_at, 0xffffff00u, "metadata count"},
+                        Flip{grid_meta_at - 4, 0x40000000u, "grid 'extinction' metadata count"},
+                        Flip{grid_meta_at, 0x7ffffff0u, "grid 'extinction' metadata name"}}) {
+    std::string b = bytes;
+    b.replace(c.at, 4, u32(c.value));
+    const std::string bad = dir + "/bad.vdb";
+    std::ofstream(bad, std::ios::binary) << b;
+    const std::string e = errorOf([&] { Medium::readKeyframe(bad, "extinction", 0); });
+    EXPECT_NE(e.find("bad.vdb"), std::string::npos) << c.names << ": " << e;
+    EXPECT_NE(e.find("corrupt VDB file"), std::string::npos) << c.names << ": " << e;
+    EXPECT_NE(e.find(c.names), std::string::npos) << e;
+    EXPECT_NE(e.find("left in the file"), std::string::npos) << c.names << ": " << e;
   }
 }
 

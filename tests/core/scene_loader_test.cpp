@@ -8,6 +8,9 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -270,6 +273,32 @@ TEST(SceneLoader, ObjWithPerFaceMaterialsAndDefault) {
   EXPECT_EQ(s.mesh.object[2], 1u);
   EXPECT_NEAR(s.mesh.area(2) + s.mesh.area(3), 2.0, 1e-6);
   EXPECT_NEAR(s.mesh.positions[s.mesh.triangles[2].v[0]].z, 5, 1e-6);
+}
+
+// tinyobjloader reads a coordinate it cannot parse as 0 (found by fuzzing): "v nan 0 0" moved
+// the vertex to the origin without a word. Refused, naming the OBJ, the line and the word.
+TEST(SceneLoader, ObjVerticesMustBeThreeFiniteNumbers) {
+  const std::string dir = testing::TempDir() + "/obj_vertices";
+  std::filesystem::create_directories(dir);
+  json j = baseScene();
+  j["objects"] = json::parse(R"([{"type": "obj", "file": "v.obj", "material": "grey"}])");
+  const std::string faces = "f 1 2 3\n";
+  std::ofstream(dir + "/v.obj") << "# ok\nv 0 0 0\nv 1 0 0 1\nv\t0 1 0 0.5 0.5 0.5\nvn 0 0 1\n" << faces;
+  EXPECT_EQ(loadSceneFromString(j.dump(), dir, "s.json").mesh.triangles.size(), 1u);
+  for (const auto& [obj, word] : std::vector<std::pair<std::string, std::string>>{
+           {"v 0 0 0\nv nan 0 0\nv 0 1 0\n", "line 2: vertex coordinate 'nan'"},
+           {"v 0 0 0\nv 1 0 0\nv 0 1e999 0\n", "line 3: vertex coordinate '1e999'"},
+           {"v 0 0 0\nv 1,5 0 0\nv 0 1 0\n", "line 2: vertex coordinate '1,5'"},
+           {"v 0 0 0\nv 1 0\nv 0 1 0\n", "line 2: a vertex needs three coordinates"}}) {
+    std::ofstream(dir + "/v.obj") << obj << faces;
+    try {
+      loadSceneFromString(j.dump(), dir, "s.json");
+      ADD_FAILURE() << "accepted: " << obj;
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "/objects/0/file") << e.what();
+      EXPECT_NE(std::string(e.what()).find("OBJ 'v.obj' " + word), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(SceneLoader, CornellBox) {

@@ -3,6 +3,7 @@
 // they survive a kill -9 (journal). Real smokevisd on 127.0.0.1, real client, tiny images.
 #include <nlohmann/json.hpp>
 
+#include "tests/common/corrupt_files.h"
 #include "tests/integration/daemon_harness.h"
 
 using namespace smokevis::test;
@@ -85,24 +86,9 @@ TEST(DaemonKeyframes, AddedKeyframeRendersAsTheSceneThatListsItAndSurvivesKillDa
   EXPECT_EQ(d.terminate(), 0);
 }
 
-namespace {
-// A copy of a bundled FDS keyframe with one byte changed (offset 9359, 0x00 -> 0xb1): reading it
-// corrupts OpenVDB's heap ("malloc(): corrupted top size", abort). Found by fuzzing.
-fs::path heapCorruptingVdb(const fs::path& dir) {
-  fs::create_directories(dir);
-  const fs::path out = dir / "corrupt.vdb";
-  fs::copy_file(fs::path(sourceDir()) / "scenes/fds-corridor/smoke/corridor_plot3d_0002_t30.01.vdb", out,
-                fs::copy_options::overwrite_existing);
-  std::fstream f(out, std::ios::in | std::ios::out | std::ios::binary);
-  f.seekp(9359);
-  f.put(char(0xb1));
-  return out;
-}
-}  // namespace
-
 TEST(DaemonKeyframes, AVdbThatCrashesItsReaderIsRefusedAndTheDaemonKeepsWhatItHolds) {
   TempDir t("crashvdb");
-  const fs::path bad = heapCorruptingVdb(t.path / "bad");
+  const fs::path bad = smokevis::testing::writeHeapCorruptingVdb(t.path / "bad" / "corrupt.vdb");
   const fs::path scene = twoKeyframeCorridor(t.path / "scene");
   Daemon d(t.path / "data");
   d.start();

@@ -1,4 +1,4 @@
-#include "server/input_check.h"
+#include "core/input_check.h"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -22,7 +22,7 @@
 
 extern char** environ;
 
-namespace smokevis::server {
+namespace smokevis {
 namespace {
 
 namespace fs = std::filesystem;
@@ -31,13 +31,45 @@ std::string& checkExecutable() {
   static std::string path;
   return path;
 }
+std::string& checkProgram() {
+  static std::string name = "smokevisd";
+  return name;
+}
 
-void runChild(const std::vector<std::string>& args, const std::string& file) {
+bool& inChild() {
+  static bool child = false;
+  return child;
+}
+
+// The child marks on stderr each file it starts and ends reading (ReadingInputFile) with lines
+// that begin with this byte; what is left of stderr is the child's report.
+constexpr char kMark = '\x1e';
+
+// Removes the marks from the child's stderr; returns the file it was reading when it stopped
+// ("" when it was inside none).
+std::string unfinishedRead(std::string* out) {
+  std::istringstream in(*out);
+  std::string line, rest, open;
+  std::vector<std::string> stack;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == kMark) {
+      if (line.compare(1, 8, "reading ") == 0) stack.push_back(line.substr(9));
+      else if (!stack.empty()) stack.pop_back();
+      continue;
+    }
+    rest += line;
+    if (!in.eof()) rest += '\n';
+  }
+  *out = rest;
+  return stack.empty() ? "" : stack.back();
+}
+
+void runChild(const std::vector<std::string>& args, std::string file) {
   if (checkExecutable().empty()) return;
   // The child's stderr goes to a temporary file (no pipe to drain while waiting).
-  const fs::path err = fs::temp_directory_path() / ("smokevisd_check_" + std::to_string(::getpid()) + "_" +
+  const fs::path err = fs::temp_directory_path() / (checkProgram() + "_check_" + std::to_string(::getpid()) + "_" +
                                                      std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id())));
-  std::vector<std::string> a = {"smokevisd", "--check-input"};
+  std::vector<std::string> a = {checkProgram(), "--check-input"};
   a.insert(a.end(), args.begin(), args.end());
   std::vector<char*> argv;
   for (std::string& s : a) argv.push_back(s.data());
@@ -74,6 +106,9 @@ void runChild(const std::vector<std::string>& args, const std::string& file) {
   }
   std::error_code ec;
   fs::remove(err, ec);
+  const std::string reading = unfinishedRead(&out);
+  if (!reading.empty() && (timed_out || WIFSIGNALED(status) || out.find("bad_alloc") != std::string::npos))
+    file = reading;  // the file the child was inside when it stopped
   if (timed_out)
     throw InputError(file, "", "could not be read safely: reading it took longer than " +
                                    std::to_string(int(kInputCheckSeconds)) + " s");
@@ -98,13 +133,25 @@ void runChild(const std::vector<std::string>& args, const std::string& file) {
 
 }  // namespace
 
-void setInputCheckExecutable(const std::string& path) { checkExecutable() = path; }
+void setInputCheckExecutable(const std::string& path, const std::string& program) {
+  checkExecutable() = path;
+  checkProgram() = program;
+}
 
 void checkSceneInChild(const std::string& scene_json) { runChild({"scene", scene_json}, scene_json); }
 
 void checkVdbInChild(const std::string& vdb, const std::string& grid) { runChild({"vdb", vdb, grid}, vdb); }
 
+ReadingInputFile::ReadingInputFile(const std::string& path) {
+  if (inChild()) std::fprintf(stderr, "%creading %s\n", kMark, path.c_str());
+}
+
+ReadingInputFile::~ReadingInputFile() {
+  if (inChild()) std::fprintf(stderr, "%cdone\n", kMark);
+}
+
 int runInputCheck(int argc, char** argv) {
+  inChild() = true;
   const rlimit lim{kInputCheckMemoryBytes, kInputCheckMemoryBytes};
   ::setrlimit(RLIMIT_AS, &lim);
   try {
@@ -116,7 +163,7 @@ int runInputCheck(int argc, char** argv) {
       // As the daemon will hold it: the dense copy and the majorant grid are built too.
       Medium::heterogeneous("check", DensityQuantity::Extinction)->addKeyframe(std::move(kf));
     } else {
-      std::fprintf(stderr, "usage: smokevisd --check-input scene FILE | vdb FILE GRID\n");
+      std::fprintf(stderr, "usage: %s --check-input scene FILE | vdb FILE GRID\n", argc > 0 ? argv[0] : "smokevis");
       return 3;
     }
   } catch (const InputError& e) {
@@ -129,4 +176,4 @@ int runInputCheck(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace smokevis::server
+}  // namespace smokevis
