@@ -53,7 +53,7 @@ inline ZoneLocation locate(const float len[kAricAxes], float x, float y, float r
   if (!(rp > 0)) {  // x_R itself: sector 0 at phi = 0, as atan2(0, 0) = 0 gives
     z.k1 = 0;
     z.k2 = 1;
-    z.rpp = len[0];
+    z.rpp = z.zone_rpp = len[0];
     z.tau = 0;
     return z;
   }
@@ -64,7 +64,7 @@ inline ZoneLocation locate(const float len[kAricAxes], float x, float y, float r
   const float S2 = std::max(kAxisSin[k + 1] * x - kAxisCos[k + 1] * y, 0.0f);
   const float d1 = len[z.k1], d2 = len[z.k2];
   const float den = d2 * S2 + d1 * S1;
-  z.rpp = rp * d1 * d2 * 0.70710678f / den;  // sin(beta) = sqrt(2) / 2
+  z.rpp = z.zone_rpp = rp * d1 * d2 * 0.70710678f / den;  // sin(beta) = sqrt(2) / 2
   z.tau = d1 * S1 / den;
   return z;
 }
@@ -122,13 +122,16 @@ namespace {
 // translational term, then the rotational one), so every caller gets the same numbers.
 template <class Out>
 inline void extrapolateBands(const AricRecord& R, const ZoneLocation& z, float alpha, const Vec3& n, Out&& out) {
-  const float D = z.rp;
-  // Translational: (1 - tau) (G1_k1 D + G2_k1 D^2/2) + tau (G1_k2 D + G2_k2 D^2/2), E counted once.
-  // Each axis model is evaluated at most at its own (validated) length: between a short and a long
-  // axis, |RP| exceeds the short one's length, where its quadratic was never checked ([choice],
-  // docs/method.md: hold the end value).
+  // Translational: (1 - tau) (G1_k1 Da + G2_k1 Da^2/2) + tau (G1_k2 Db + G2_k2 Db^2/2), E counted
+  // once, with each axis model taken at the same fraction r = |RP| / |RP'| of its own length
+  // (Da = r d_k1, Db = r d_k2; [choice] docs/method.md "Between two axes"): P = r P', and
+  // P' = (1 - tau) P1 + tau P2, so RP = (1 - tau) Da a_k1 + tau Db a_k2 and the blend is exact
+  // for a linear field (the slide's common D = |RP| is 1 - cos(beta/2) = 7.6 % short of the gradient
+  // on the bisector of equal axes). On an axis it is |RP|; on the boundary the two validated end
+  // values; beyond the zone (relaxed lookups, r > 1) the end values are held.
+  const float r = z.zone_rpp > 0 ? std::min(z.rp / z.zone_rpp, 1.0f) : 0.0f;
   const float a1 = (1.0f - z.tau), a2 = z.tau;
-  const float Da = std::min(D, R.len[z.k1]), Db = std::min(D, R.len[z.k2]);
+  const float Da = r * R.len[z.k1], Db = r * R.len[z.k2];
   const float D1a = Da, D2a = 0.5f * Da * Da, D1b = Db, D2b = 0.5f * Db * Db;
   const float* e0 = R.E.v.data();
   const float* g11 = R.G1[z.k1].v.data();

@@ -13,7 +13,8 @@
 // Inside iff |RP| < |RP'|.
 //
 // Contribution (METHOD 2.5): with Delta = |RP| and alpha the angle between n_P and n_R,
-//   E_Tr(P)  = (1 - tau) Etilde_k1(Delta) + tau Etilde_k2(Delta),  Etilde_k = E + G1_k D + G2_k D^2/2
+//   E_Tr(P)  = (1 - tau) Etilde_k1(r d_k1) + tau Etilde_k2(r d_k2),  Etilde_k = E + G1_k D + G2_k D^2/2,
+//              r = |RP| / |RP'| (the slide takes both at Delta: docs/method.md "Between two axes")
 //   E_Rot(P) = (1 - psi/beta) C_j1(alpha) + (psi/beta) C_j2(alpha),  C_j = Grot1_j a + Grot2_j a^2/2
 // where psi is the azimuth of n_P's tilt (its projection on the tangent plane) measured from axis j1.
 // The slide writes (psi/beta) on the k1 term; that gives the *far* axis the full weight as psi -> 0,
@@ -36,7 +37,8 @@ struct ZoneLocation {
   int k1 = 0, k2 = 1;   // sector's axes (k2 = (k1 + 1) mod 8)
   float tau = 0;        // |P1 P'| / |P1 P2|
   float rp = 0;         // |RP| (tangent-plane distance)
-  float rpp = 0;        // |RP'|
+  float rpp = 0;        // |RP'| (times zone_scale in the lookups' tests)
+  float zone_rpp = 0;   // |RP'| of the zone as stored, what the value model scales by
   bool inside() const { return rp < rpp; }
 };
 

@@ -84,9 +84,30 @@ TEST(AricZone, TranslationalInterpolationBetweenAxesUsesTau) {
   const float th = 0.3f;
   ZoneLocation z;
   const Spectrum mid = aricExtrapolate(R, {D * std::cos(th), D * std::sin(th), 0}, {0, 0, 1}, &z);
-  EXPECT_NEAR(mid[3], 1.0f + (1 - z.tau) * D + z.tau * (-D + D * D), 1e-5f);
+  // Between the axes each model is taken at the fraction r = |RP| / |RP'| of its length (here 1).
+  const float r = D / z.rpp;
+  EXPECT_GT(r, D);  // |RP'| < 1 between equal axes of length 1: the chord
+  EXPECT_NEAR(mid[3], 1.0f + (1 - z.tau) * r + z.tau * (-r + r * r), 1e-5f);
   // Equal axis lengths: tau = sin(phi) / (sin(beta - phi) + sin(phi)).
   EXPECT_NEAR(z.tau, std::sin(th) / (std::sin(kAricBeta - th) + std::sin(th)), 1e-5f);
+}
+
+// The blend of the two axis models is exact for a linear field E + g.RP, whatever the axis lengths
+// (the slide's common D = |RP| is not: 7.6 % of the gradient term short on a bisector).
+TEST(AricZone, TranslationalBlendIsExactForALinearField) {
+  const float len[8] = {1.0f, 0.3f, 0.7f, 1.2f, 0.5f, 0.9f, 0.4f, 0.8f};
+  AricRecord R = planeRecord(len);
+  const Vec3 g{0.5f, -0.3f, 0};  // E + g.RP > 0 over the zone (the value is clamped >= 0)
+  for (int k = 0; k < kAricAxes; ++k) R.G1[k] = Spectrum(dot(g, R.axis(k)));
+  for (int i = 0; i < 64; ++i) {
+    const float th = 2.0f * kPi * (float(i) + 0.37f) / 64.0f;
+    const Vec3 dir{std::cos(th), std::sin(th), 0};
+    const float reach = zoneRadius(len, th);
+    for (const float f : {0.2f, 0.6f, 0.99f}) {
+      const Vec3 p = dir * (f * reach);
+      EXPECT_NEAR(aricExtrapolate(R, p, {0, 0, 1})[3], 1.0f + dot(g, p), 1e-5f) << "theta " << th << " at " << f;
+    }
+  }
 }
 
 TEST(AricZone, RotationalInterpolationGivesNearerAxisTheWeight) {
