@@ -741,10 +741,9 @@ bool VolumeCache::fluenceFrom(const std::vector<uint32_t>& cand, const Vec3& p, 
     const VolumeZoneFraction f = zoneFraction(R, d);
     if (!(f.s < 2.0f)) continue;
     const float w = (f.s * kVolumeMaxWeight <= 2.0f ? kVolumeMaxWeight : 2.0f / f.s - 1.0f) * R.fade;
-    const float r = length(d);
-    const float rb = f.s > 0 ? std::min(r, 0.999f * (r / f.s)) : 0.0f;
+    const float mb = f.s > 0 ? f.m * std::min(1.0f, 0.999f / f.s) : 0.0f;  // at most the boundary's
     wsum += w;
-    acc += volumeModelAt(R, f, rb) * w;
+    acc += volumeModelAt(R, f, mb) * w;
   }
   if (!(wsum > 0)) return false;
   *phi = acc / wsum;

@@ -161,16 +161,10 @@ VolumeZoneLocation locate(const VolumeRecord& R, const Vec3& P) {
   return loc;
 }
 
-static Spectrum extrapolateAt(const VolumeRecord& R, const VolumeZoneLocation& loc) {
-  VolumeZoneFraction f;
-  for (int i = 0; i < 3; ++i) {
-    f.k[i] = loc.k[i];
-    f.b[i] = loc.b[i];
-  }
-  return volumeModelAt(R, f, loc.rp);
+Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) {
+  const VolumeZoneFraction f = zoneFraction(R, P - R.p);
+  return volumeModelAt(R, f, f.m);
 }
-
-Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P) { return extrapolateAt(R, locate(R, P)); }
 
 VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d) {
   // Signs and |.| comparisons pick the same triangle for d as for d / |d|, so d is used as it is.
@@ -179,15 +173,17 @@ VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d) {
   int tri;
   const float s = zoneCoords(R.len, centre ? Vec3(1, 0, 0) : d, &tri, f.k, f.b);
   f.s = centre ? 0.0f : R.spherical ? length(d) / R.len[0] : s;
+  // Spherical records (the baseline) keep the common D = |RP| (m = |RP| / radius): in the haze
+  // room it gives them a lower error than the linear-exact blend (docs/method.md).
+  f.m = centre ? 0.0f : R.spherical ? f.s : s;
   return f;
 }
 
-Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float D) {
-  const float h = 0.5f * D * D;
+Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float m) {
   Spectrum v(0.0f);
   for (int i = 0; i < 3; ++i) {
     const int k = f.k[i];
-    const float b = f.b[i];
+    const float b = f.b[i], D = m * R.len[k], h = 0.5f * D * D;
     for (int w = 0; w < kSpectrumBands; ++w) v.v[w] += b * (R.phi.v[w] + R.G1[k].v[w] * D + R.G2[k].v[w] * h);
   }
   return clampZero(v);
@@ -201,7 +197,7 @@ bool volumeContribution(const VolumeRecord& R, const Vec3& P, float* weight, Spe
   const float w = (f.s * kVolumeMaxWeight <= 1.0f ? kVolumeMaxWeight : 1.0f / f.s - 1.0f) * R.fade;
   if (!(w > 0)) return false;
   *weight = w;
-  *weighted_value = volumeModelAt(R, f, length(d)) * w;
+  *weighted_value = volumeModelAt(R, f, f.m) * w;
   return true;
 }
 

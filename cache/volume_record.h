@@ -107,15 +107,21 @@ Spectrum volumeExtrapolate(const VolumeRecord& R, const Vec3& P);
 // Computed from d = P - x_R directly: c = diag(1/d_k) A^-1 d is |RP| times the unit direction's c,
 // so s = c1 + c2 + c3 and b = c / s. This needs no square root and no normalisation, which makes
 // rejecting a record cheap. Spherical records: s = |d| / radius. d = 0: s = 0, the +x triangle.
+// m: the fraction of each corner axis' length its model is taken at; s for adaptive records
+// (|RP| / |RP'|), and for spherical ones (the baseline) |RP| / radius, i.e. the common D = |RP|.
 struct VolumeZoneFraction {
   int k[3] = {0, 0, 0};
   float b[3] = {1, 0, 0};
   float s = 0;
+  float m = 0;
 };
 VolumeZoneFraction zoneFraction(const VolumeRecord& R, const Vec3& d);
-// The record's model at distance D from x_R along the direction of f, clamped >= 0 per band:
-// sum_k b_k (phi + G1_k D + G2_k D^2 / 2).
-Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float D);
+// The record's model at the fraction m of the axis lengths in the direction of f, clamped >= 0
+// per band: sum_i b_i (phi + G1_ki D_i + G2_ki D_i^2 / 2), D_i = m d_ki. With m = f.m for an
+// adaptive record this is exact for a linear field ([choice] docs/method.md "Value model"):
+// b_i D_i = (A^-1 (P - x_R))_i, P's coordinates on the three corner axes. The slide's common
+// D = |RP| makes the gradient term short inside a triangle (sum_i b_i a_ki is shorter than 1).
+Spectrum volumeModelAt(const VolumeRecord& R, const VolumeZoneFraction& f, float m);
 
 constexpr float kVolumeMaxWeight = 1e6f;
 // Weight w = |RP'|/|RP| - 1 (capped at kVolumeMaxWeight) and w * phi_R(P); false if P is outside.

@@ -295,6 +295,44 @@ TEST(VolumeRecord, SecondOrderGradientsMatchSingleScatteringAlongAxes) {
           EXPECT_NEAR(model[b], ref[b], 0.015 * ref[b]) << "axis " << k << " band " << b;
       }
     EXPECT_LT(worst, 0.01) << "record at " << xr.x;
+    // Between the axes (inside the triangles of the zone), where the model blends the three
+    // corner axes' models with P's barycentrics.
+    std::mt19937 g(5);
+    double worst_between = 0;
+    for (int i = 0; i < 2000; ++i) {
+      const Vec3 u = randomDir(g);
+      const float reach = locate(R, xr + u).rpp;
+      const Vec3 P = xr + u * (0.98f * reach * float(i % 10 + 1) / 10.0f);
+      const double m = photometric(volumeExtrapolate(R, P)), e = photometric(exact_phi(P));
+      worst_between = std::max(worst_between, std::fabs(m - e) / e);
+    }
+    // No rho test looks between the axes, and the cross terms of the second order are not in the
+    // model; the blend takes each corner's model at P's own coordinates on the corner axes
+    // (exact for a linear field, test below). With the slide's common D = |RP|: 11.6 % and 12.6 %.
+    EXPECT_LT(worst_between, 0.08) << "record at " << xr.x;
+  }
+}
+
+// The blend of an adaptive record's three corner axes' models is exact for a linear field
+// phi + g.RP (any axis lengths), inside every triangle of the zone.
+TEST(VolumeRecord, BlendIsExactForALinearField) {
+  std::mt19937 g(11);
+  std::uniform_real_distribution<float> U(0.2f, 1.5f), S(0.05f, 0.99f);
+  for (int rec = 0; rec < 3; ++rec) {
+    VolumeRecord R;
+    R.p = Vec3(0.3f, -0.2f, 1.0f);
+    for (float& l : R.len) l = U(g);
+    R.phi = Spectrum(2.0f);
+    const Vec3 grad(0.4f, -0.7f, 0.5f);  // phi + g.RP > 0 over the zone (the value is clamped >= 0)
+    for (int k = 0; k < kVolumeAxes; ++k) {
+      R.G1[k] = Spectrum(dot(grad, volumeAxis(k)));
+      R.G2[k] = Spectrum(0.0f);
+    }
+    for (int i = 0; i < 500; ++i) {
+      const Vec3 u = randomDir(g);
+      const Vec3 d = u * (S(g) * locate(R, R.p + u).rpp);
+      EXPECT_NEAR(volumeExtrapolate(R, R.p + d)[7], 2.0f + dot(grad, d), 1e-4f) << "record " << rec;
+    }
   }
 }
 
