@@ -49,7 +49,7 @@ constexpr char kMark = '\x1e';
 // ("" when it was inside none).
 std::string unfinishedRead(std::string* out) {
   std::istringstream in(*out);
-  std::string line, rest, open;
+  std::string line, rest;
   std::vector<std::string> stack;
   while (std::getline(in, line)) {
     if (!line.empty() && line[0] == kMark) {
