@@ -45,6 +45,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
@@ -245,6 +246,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--seeds")) seed_list = argv[i + 1];
     if (!std::strcmp(argv[i], "--zones")) zone_list = argv[i + 1];
   }
+  std::filesystem::create_directories(out);  // the references, CSV and plots go there
   auto words = [](const std::string& list) {  // "a,b,c" -> {"a", "b", "c"}
     std::vector<std::string> v;
     for (size_t at = 0; at < list.size();) {

@@ -186,7 +186,8 @@ class VdbHeaderWalk {
   uint64_t left() { return size_ - std::min<uint64_t>(size_, uint64_t(std::max<std::streamoff>(0, is_.tellg()))); }
   // A uint32 length (or count of items of at least `unit` bytes), within the bytes left.
   uint32_t length(const char* what, uint64_t unit = 1) {
-    const uint64_t at = uint64_t(is_.tellg());
+    const std::streamoff pos = is_.tellg();
+    const uint64_t at = pos < 0 ? size_ : uint64_t(pos);  // a failed stream: at the end
     uint32_t n = 0;
     is_.read(reinterpret_cast<char*>(&n), sizeof n);
     if (!is_) throw Fault(std::string(what) + " at byte " + std::to_string(at) + " is cut short");
