@@ -22,8 +22,9 @@
 //   P' = x_R + u / (c1 + c2 + c3),   |RP'| = 1 / sum c_k,   barycentrics b_k = c_k / sum c_k >= 0.
 // P is inside iff |RP| < |RP'|; weight w = |RP'|/|RP| - 1 (0 on the boundary, as surface ARIC).
 //
-// Value (METHOD 3.3): per axis a second-order radial model phi_k(D) = phi + G1_k D + G2_k D^2/2 with
-// D = |RP|, interpolated barycentrically:  phi_R(P) = sum_k b_k phi_k(|RP|), clamped >= 0.
+// Value (METHOD 3.3): per axis a second-order radial model phi_k(D) = phi + G1_k D + G2_k D^2/2,
+// interpolated barycentrically: phi_R(P) = sum_k b_k phi_k(m d_k), m = |RP| / |RP'|, clamped >= 0
+// (the slide's phi_k(|RP|) for spherical records; volumeModelAt below).
 // G1, G2 are fitted to the fluence re-estimated from the record's equivalent point sources with
 // V_Tr = V tau (visibility and transmittance from each source to P); no rotational gradients.
 //

@@ -1,6 +1,7 @@
 // smokevis: the command-line client. Runs work in-process through study/ when no --server is
 // named; the subcommands live in client/cmd_*.cpp and register themselves (client/commands.h).
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <iostream>
 
@@ -25,7 +26,9 @@ int main(int argc, char** argv) {
   using namespace smokevis::client;
   // The child that reads a scene first for the in-process commands (core/input_check.h).
   if (argc >= 2 && std::strcmp(argv[1], "--check-input") == 0) return smokevis::runInputCheck(argc, argv);
-  smokevis::setInputCheckExecutable("/proc/self/exe", "smokevis");
+  // SMOKEVIS_NO_INPUT_CHECK=1 skips it (a trusted scene too large for the child's limits).
+  if (const char* off = std::getenv("SMOKEVIS_NO_INPUT_CHECK"); !off || std::strcmp(off, "1") != 0)
+    smokevis::setInputCheckExecutable("/proc/self/exe", "smokevis");
   CLI::App app{"smokevis — spectral lighting and visibility in smoke-filled buildings"};
   app.require_subcommand(1);
   app.set_help_all_flag("--help-all", "Show help for all subcommands");

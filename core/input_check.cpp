@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -45,6 +47,35 @@ bool& inChild() {
 // that begin with this byte; what is left of stderr is the child's report.
 constexpr char kMark = '\x1e';
 
+// A path in a mark, one line whatever it holds: '%', line breaks and the mark byte as %XX.
+std::string escapeMarkPath(const std::string& p) {
+  std::string e;
+  for (const char c : p) {
+    if (c == '%' || c == '\n' || c == '\r' || c == kMark) {
+      char hex[4];
+      std::snprintf(hex, sizeof hex, "%%%02X", unsigned(static_cast<unsigned char>(c)));
+      e += hex;
+    } else {
+      e += c;
+    }
+  }
+  return e;
+}
+
+std::string unescapeMarkPath(const std::string& e) {
+  std::string p;
+  for (size_t i = 0; i < e.size(); ++i) {
+    if (e[i] == '%' && i + 2 < e.size() && std::isxdigit(static_cast<unsigned char>(e[i + 1])) &&
+        std::isxdigit(static_cast<unsigned char>(e[i + 2]))) {
+      p += char(std::stoi(e.substr(i + 1, 2), nullptr, 16));
+      i += 2;
+    } else {
+      p += e[i];
+    }
+  }
+  return p;
+}
+
 // Removes the marks from the child's stderr; returns the file it was reading when it stopped
 // ("" when it was inside none).
 std::string unfinishedRead(std::string* out) {
@@ -53,7 +84,7 @@ std::string unfinishedRead(std::string* out) {
   std::vector<std::string> stack;
   while (std::getline(in, line)) {
     if (!line.empty() && line[0] == kMark) {
-      if (line.compare(1, 8, "reading ") == 0) stack.push_back(line.substr(9));
+      if (line.compare(1, 8, "reading ") == 0) stack.push_back(unescapeMarkPath(line.substr(9)));
       else if (!stack.empty()) stack.pop_back();
       continue;
     }
@@ -107,14 +138,19 @@ void runChild(const std::vector<std::string>& args, std::string file) {
   std::error_code ec;
   fs::remove(err, ec);
   const std::string reading = unfinishedRead(&out);
-  if (!reading.empty() && (timed_out || WIFSIGNALED(status) || out.find("bad_alloc") != std::string::npos))
-    file = reading;  // the file the child was inside when it stopped
+  // The file the child was inside when it stopped. A heap corrupted by one file can be noticed
+  // while the next one is read, so a scene's message says that an earlier file may be the cause.
+  std::string earlier;
+  if (!reading.empty() && (timed_out || WIFSIGNALED(status) || out.find("bad_alloc") != std::string::npos)) {
+    if (reading != file) earlier = " (or a file the scene " + file + " names before it)";
+    file = reading;
+  }
   if (timed_out)
     throw InputError(file, "", "could not be read safely: reading it took longer than " +
                                    std::to_string(int(kInputCheckSeconds)) + " s");
   if (WIFSIGNALED(status))
     throw InputError(file, "", "could not be read safely: reading it stopped the checking process (signal " +
-                                   std::to_string(WTERMSIG(status)) + "); the file is corrupt or truncated");
+                                   std::to_string(WTERMSIG(status)) + "); the file is corrupt or truncated" + earlier);
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 3;
   if (code == 0) return;
   if (code == 2) {  // file, field, message on three lines
@@ -143,7 +179,7 @@ void checkSceneInChild(const std::string& scene_json) { runChild({"scene", scene
 void checkVdbInChild(const std::string& vdb, const std::string& grid) { runChild({"vdb", vdb, grid}, vdb); }
 
 ReadingInputFile::ReadingInputFile(const std::string& path) {
-  if (inChild()) std::fprintf(stderr, "%creading %s\n", kMark, path.c_str());
+  if (inChild()) std::fprintf(stderr, "%creading %s\n", kMark, escapeMarkPath(path).c_str());
 }
 
 ReadingInputFile::~ReadingInputFile() {

@@ -234,7 +234,6 @@ std::string vdbHeaderFault(const std::string& path) {
   is.read(reinterpret_cast<char*>(library), sizeof library);
   char has_offsets = 0;
   is.read(&has_offsets, 1);
-  if (!has_offsets) return "";
   if (version >= openvdb::OPENVDB_FILE_VERSION_SELECTIVE_COMPRESSION &&
       version < openvdb::OPENVDB_FILE_VERSION_NODE_MASK_COMPRESSION)
     is.ignore(1);  // the file-wide compression flag of those versions
@@ -242,7 +241,8 @@ std::string vdbHeaderFault(const std::string& path) {
   if (!is) return "the header is cut short (" + std::to_string(size) + " bytes)";
   VdbHeaderWalk walk(is, size);
   try {
-    walk.metadata("the file's");
+    walk.metadata("the file's");  // read by io::File::open whether or not the file has offsets
+    if (!has_offsets) return "";  // written as a stream: no descriptors to check
     // A descriptor (GridDescriptor::read): name, type, instance parent, three int64 offsets.
     const uint32_t grids = walk.length("the grid count", 3 * 4 + 3 * 8);
     struct Grid {
@@ -252,6 +252,7 @@ std::string vdbHeaderFault(const std::string& path) {
     std::vector<Grid> gs(grids);
     for (uint32_t i = 0; i < grids; ++i) {
       gs[i].name = walk.string("a grid name");
+      gs[i].name = gs[i].name.substr(0, gs[i].name.find('\x1e'));  // a unique name is "name\x1eN"
       walk.string("a grid type");
       walk.string("an instance parent name");
       is.read(reinterpret_cast<char*>(gs[i].pos), sizeof gs[i].pos);

@@ -121,23 +121,32 @@ class Loader {
  private:
   [[noreturn]] void fail(const std::string& path, const std::string& msg) const { throw InputError(file_, path, msg); }
 
-  // tinyobjloader reads a vertex coordinate it cannot parse ("nan", "1e999", "1,5") as 0 and a
-  // missing one as 0, which moves the vertex silently: every `v` line needs three finite numbers.
+  // tinyobjloader reads a vertex coordinate it cannot parse ("nan", "1e999", "0x1p3") as 0 and a
+  // missing one as 0, which moves the vertex silently: every `v` line (after leading blanks, as
+  // tinyobjloader reads them) needs three finite decimal numbers. Streamed: OBJ files have no size
+  // limit; a missing file is left to tinyobjloader's own message.
   void checkObjVertices(const std::string& file, const std::string& path, const std::string& rel) const {
-    std::istringstream in(readInputFile(file, "the OBJ file"));
+    std::error_code ec;
+    if (!std::filesystem::exists(file, ec)) return;
+    if (!std::filesystem::is_regular_file(file, ec))
+      fail(path, "OBJ '" + rel + "' is not a regular file (a device, FIFO or directory would never be read whole)");
+    std::ifstream in(file, std::ios::binary);
     std::string line;
     for (long n = 1; std::getline(in, line); ++n) {
-      if (line.size() < 2 || line[0] != 'v' || (line[1] != ' ' && line[1] != '\t')) continue;
-      std::istringstream words(line.substr(2));
+      const size_t at = line.find_first_not_of(" \t");
+      if (at == std::string::npos || line.size() < at + 2 || line[at] != 'v' ||
+          (line[at + 1] != ' ' && line[at + 1] != '\t'))
+        continue;
+      std::istringstream words(line.substr(at + 2));
       std::string w;
       for (int k = 0; k < 3; ++k) {
         if (!(words >> w))
           fail(path, "OBJ '" + rel + "' line " + std::to_string(n) + ": a vertex needs three coordinates (x y z)");
         char* end = nullptr;
         const double v = std::strtod(w.c_str(), &end);
-        if (end != w.c_str() + w.size() || !std::isfinite(v))
+        if (end != w.c_str() + w.size() || !std::isfinite(v) || w.find_first_of("xX") != std::string::npos)
           fail(path, "OBJ '" + rel + "' line " + std::to_string(n) + ": vertex coordinate '" + w.substr(0, 40) +
-                         "' is not a finite number");
+                         "' is not a finite decimal number");
       }
     }
   }

@@ -51,6 +51,16 @@ TEST_F(ChildCheck, AFileThatKillsItsReaderIsAnInputErrorNamingIt) {
   EXPECT_NE(e.message().find("signal"), std::string::npos) << e.what();
 }
 
+// The child marks the file it reads on a line of its stderr; a name with a line break, a '%' or
+// the mark's own byte in it comes back whole.
+TEST_F(ChildCheck, AFileNameWithALineBreakIsNamedWhole) {
+  const fs::path dir = fs::path(testing::TempDir()) / "input_check_names";
+  const fs::path bad = writeHeapCorruptingVdb(dir / "bad\nname 100%\x1e.vdb");
+  const InputError e = errorOf([&] { smokevis::checkVdbInChild(bad.string(), "extinction"); });
+  EXPECT_EQ(e.file(), bad.string()) << e.what();
+  EXPECT_NE(e.message().find("could not be read safely"), std::string::npos) << e.what();
+}
+
 TEST_F(ChildCheck, TheChildsOwnInputErrorsComeBackWithTheirFileAndField) {
   const fs::path good = kSource / "scenes/smoke-corridor/smoke_1.vdb";
   const InputError e = errorOf([&] { smokevis::checkVdbInChild(good.string(), "no_such_grid"); });
@@ -75,6 +85,9 @@ TEST_F(ChildCheck, ASceneWhoseKeyframeKillsTheChildNamesTheKeyframe) {
   const InputError e = errorOf([&] { smokevis::checkSceneInChild(scene.string()); });
   EXPECT_EQ(e.file(), bad.string()) << e.what();
   EXPECT_NE(e.message().find("could not be read safely"), std::string::npos) << e.what();
+  // A corrupted heap can be noticed while a later file is read: the message says so.
+  EXPECT_NE(e.message().find("or a file the scene " + scene.string() + " names before it"), std::string::npos)
+      << e.what();
   fs::copy_file(kSource / "scenes/smoke-corridor/smoke_1.vdb", bad, fs::copy_options::overwrite_existing);
   EXPECT_NO_THROW(smokevis::checkSceneInChild(scene.string()));
 }

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <string>
 
+#include <openvdb/io/Stream.h>
 #include <openvdb/tools/Interpolation.h>
 
 #include "core/error.h"
@@ -193,6 +194,23 @@ TEST(Medium, CorruptCountsInAVdbHeaderAreRefusedBeforeTheyAreAllocated) {
     EXPECT_NE(e.find(c.names), std::string::npos) << e;
     EXPECT_NE(e.find("left in the file"), std::string::npos) << c.names << ": " << e;
   }
+  // A file written as a stream has no grid offsets, but io::File::open still reads its metadata.
+  const std::string streamed = dir + "/streamed.vdb";
+  {
+    std::ofstream os(streamed, std::ios::binary);
+    openvdb::io::Stream(os).write(openvdb::GridCPtrVec{g});
+  }
+  std::string sb;
+  {
+    std::ifstream in(streamed, std::ios::binary);
+    sb.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  ASSERT_EQ(sb[20], 0) << "no grid offsets";
+  ASSERT_EQ(sb.substr(file_meta_count_at, 4), u32(0));
+  sb.replace(file_meta_count_at, 4, u32(0xffffff00u));
+  std::ofstream(dir + "/streamed_bad.vdb", std::ios::binary) << sb;
+  const std::string e = errorOf([&] { Medium::readKeyframe(dir + "/streamed_bad.vdb", "extinction", 0); });
+  EXPECT_NE(e.find("the file's metadata count at byte 57"), std::string::npos) << e;
 }
 
 TEST(Medium, MeshRegionMatchesBox) {

@@ -283,13 +283,18 @@ TEST(SceneLoader, ObjVerticesMustBeThreeFiniteNumbers) {
   json j = baseScene();
   j["objects"] = json::parse(R"([{"type": "obj", "file": "v.obj", "material": "grey"}])");
   const std::string faces = "f 1 2 3\n";
-  std::ofstream(dir + "/v.obj") << "# ok\nv 0 0 0\nv 1 0 0 1\nv\t0 1 0 0.5 0.5 0.5\nvn 0 0 1\n" << faces;
+  // Valid: a w coordinate, vertex colours, tabs, CRLF, a trailing comment, +, leading-dot and
+  // exponent forms.
+  std::ofstream(dir + "/v.obj") << "# ok\nv 0 0 0\r\nv 1 0 0 1\nv\t0 1 0 0.5 0.5 0.5\nvn 0 0 1\n"
+                                << "v +1.5e-3 .5 -.5 # comment\n" << faces;
   EXPECT_EQ(loadSceneFromString(j.dump(), dir, "s.json").mesh.triangles.size(), 1u);
   for (const auto& [obj, word] : std::vector<std::pair<std::string, std::string>>{
            {"v 0 0 0\nv nan 0 0\nv 0 1 0\n", "line 2: vertex coordinate 'nan'"},
            {"v 0 0 0\nv 1 0 0\nv 0 1e999 0\n", "line 3: vertex coordinate '1e999'"},
            {"v 0 0 0\nv 1,5 0 0\nv 0 1 0\n", "line 2: vertex coordinate '1,5'"},
-           {"v 0 0 0\nv 1 0\nv 0 1 0\n", "line 2: a vertex needs three coordinates"}}) {
+           {"v 0 0 0\nv 1 0\nv 0 1 0\n", "line 2: a vertex needs three coordinates"},
+           {"v 0 0 0\n  v nan 0 0\nv 0 1 0\n", "line 2: vertex coordinate 'nan'"},  // leading blanks
+           {"v 0 0 0\r\nv 0x1p3 0 0\r\nv 0 1 0\r\n", "line 2: vertex coordinate '0x1p3'"}}) {  // hex
     std::ofstream(dir + "/v.obj") << obj << faces;
     try {
       loadSceneFromString(j.dump(), dir, "s.json");
