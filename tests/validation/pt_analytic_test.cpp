@@ -9,6 +9,7 @@
 
 #include "cache/render_methods.h"
 #include "core/geometry.h"
+#include "core/integrator.h"
 #include "tests/common/test_scenes.h"
 
 using namespace smokevis;
@@ -77,6 +78,45 @@ TEST(Validation, IsotropicPointSourceInverseSquareCosineLaw) {
     const double r = length(d);
     const double ref = I * dot(n, d / r) / (r * r);  // E = I cos(theta) / d^2
     expectWithinOnePercent(res[i], ref, "sensor " + std::to_string(i));
+  }
+}
+
+// The rendered luminance of a Lambertian plane under an isotropic point source, through the camera
+// path (renderPathTraced, what `smokevis render --method pt` runs): L = rho/pi * I cos(theta) / d^2
+// at every pixel, nothing else lit (the plane sees only black sky), so the path tracer's one
+// light sample per bounce is exact up to the pixel's footprint: each pixel against the value where
+// its centre ray meets the plane (a narrow view, 0.5 degrees from 4 m, 4.4 mm pixels: L varies by
+// 0.2 % across one, linearly, which its stratified samples average out); checked at 0.5 %.
+TEST(Validation, RenderedLuminanceOfALambertianPlaneUnderAPointSource) {
+  for (const float rho : {0.5f, 0.8f}) {
+    for (const Vec3 at : {Vec3{0, 0, 0}, Vec3{1.5f, -0.8f, 0}}) {
+      Scene s;
+      const uint32_t m = addMaterial(s, rho);
+      s.addQuad({-20, -20, 0}, {20, -20, 0}, {20, 20, 0}, {-20, 20, 0}, m);
+      const double I = 300.0, h = 2.0;
+      addPointLight(s, {0, 0, float(h)}, I);
+      s.camera.position = at + Vec3{0.3f, 0.2f, 4.0f};
+      s.camera.look_at = at;
+      s.camera.up = {0, 1, 0};
+      s.camera.vfov_degrees = 0.5f;
+      s.camera.width = s.camera.height = 8;
+      RayTracer tracer(s);
+      RenderSettings rs;
+      rs.spp = 4;
+      rs.seed = 5;
+      const Image img = renderPathTraced(s, tracer, s.camera, rs, nullptr);
+      for (int y = 0; y < s.camera.height; ++y)
+        for (int x = 0; x < s.camera.width; ++x) {
+          // The analytic value where the pixel's centre ray meets the plane z = 0.
+          const Ray ray = s.camera.generateRay(float(x) + 0.5f, float(y) + 0.5f);
+          const Vec3d p = Vec3d(ray.o) + Vec3d(ray.d) * (-double(ray.o.z) / double(ray.d.z));
+          const Vec3d d = Vec3d(0, 0, h) - p;
+          const double r = length(d);
+          const double ref = rho / M_PI * I * (d.z / r) / (r * r);  // cd/m2
+          EXPECT_NEAR(photometric(img.at(x, y)), ref, 0.005 * ref)
+              << "rho " << rho << " pixel " << x << "," << y;
+        }
+    }
   }
 }
 
