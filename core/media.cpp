@@ -285,12 +285,7 @@ MediumKeyframe Medium::readKeyframe(const std::string& vdb_file, const std::stri
   const std::string where = "grid '" + grid_name + "'";
   if (!std::filesystem::is_regular_file(vdb_file))
     throw InputError(vdb_file, where, "VDB file not found (paths are relative to the scene file)");
-  std::string short_by;
-  try {
-    short_by = vdbHeaderFault(vdb_file);
-  } catch (const openvdb::Exception& e) {
-    short_by = std::string("its header cannot be read: ") + e.what();
-  }
+  const std::string short_by = vdbHeaderFault(vdb_file);  // plain reads: no OpenVDB call to throw
   if (!short_by.empty())
     throw InputError(vdb_file, where, "truncated or corrupt VDB file: " + short_by +
                                           " (was it written or copied completely?)");
